@@ -1,0 +1,27 @@
+# Two commands set everything up on a machine with python3, make and a C compiler.
+#   make run   - the main job on a small default scene, writing a run directory under runs/
+#   make test  - the whole test suite
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: run test bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(PY) -m gpdwarp run ucs-elastic --out runs/ucs-elastic-$$(date +%Y%m%d-%H%M%S)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) -m gpdwarp bench
+
+clean:
+	rm -rf $(VENV) build *.egg-info

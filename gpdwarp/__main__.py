@@ -1,0 +1,5 @@
+import sys
+
+from gpdwarp.cli import main
+
+sys.exit(main())

@@ -1,0 +1,90 @@
+"""Command line: `gpdwarp run SCENE --set key=value ...`, `gpdwarp list`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from gpdwarp.params import ParameterError, parse_assignments
+
+EXIT_BAD_INPUT = 2
+EXIT_FAILED_RUN = 3
+
+
+def _add_run_args(p):
+    p.add_argument("scene", help="scene name (see `gpdwarp list`)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene parameter, SI units; repeatable")
+    p.add_argument("--out", type=Path, default=None, help="run directory (default runs/SCENE-TIMESTAMP)")
+    p.add_argument("--device", default="cpu", help="warp device: cpu (default) or cuda:N")
+    p.add_argument("--dt", type=float, default=None, help="time step [s]; at most the stable step (default: the stable step)")
+    p.add_argument("--frame-every", type=float, default=None, metavar="SECONDS", help="simulated time between VTK frames")
+    p.add_argument("--force", action="store_true", help="replace an existing run directory")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="gpdwarp", description="General Particle Dynamics of dynamic rock fracture on Warp")
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_run_args(sub.add_parser("run", help="run one scene into a run directory"))
+    sub.add_parser("list", help="list scenes and their parameters")
+    return parser
+
+
+def _device(name: str):
+    import warp as wp
+
+    wp.config.quiet = True
+    wp.init()
+    try:
+        return wp.get_device(name)
+    except Exception:
+        names = [str(d) for d in wp.get_devices()]
+        raise ParameterError(f"--device {name!r} is not available; accepted: {', '.join(names)}") from None
+
+
+def cmd_run(args) -> int:
+    from datetime import datetime
+
+    from gpdwarp.runner import Run, SimulationError
+    from gpdwarp.scene import get_scene
+
+    scene = get_scene(args.scene)(parse_assignments(args.set))
+    device = _device(args.device)
+    out = args.out or Path("runs") / f"{args.scene}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    run = Run(scene, out, device=device, dt=args.dt, frame_interval=args.frame_every, force=args.force, quiet=args.quiet)
+    try:
+        summary = run.execute()
+    except SimulationError:
+        return EXIT_FAILED_RUN
+    if not args.quiet:
+        print(f"run directory: {out}")
+        for key, value in summary.items():
+            if isinstance(value, float):
+                print(f"  {key}: {value:.6g}")
+    return 0
+
+
+def cmd_list(args) -> int:
+    import gpdwarp.scenarios  # noqa: F401
+    from gpdwarp.scene import SCENES
+
+    for name, cls in sorted(SCENES.items()):
+        print(f"{name}: {cls.description}")
+        for key, p in cls.params.items():
+            print(f"    {key} = {p.default!r} [{p.unit}]  {p.doc}; accepted: {p.accepted()}")
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return {"run": cmd_run, "list": cmd_list}[args.command](args)
+    except ParameterError as exc:
+        print(f"gpdwarp: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,140 @@
+"""Model: the immutable reference configuration, built by ModelBuilder on one device."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from gpdwarp.kernels import correction as correction_kernels
+from gpdwarp.kernels import neighbours as neighbour_kernels
+from gpdwarp.kernels.sph import SMOOTHING_LENGTH_RATIO, SUPPORT_FACTOR
+from gpdwarp.material import Material
+from gpdwarp.state import State
+
+# Penalty stiffness of rigid planes, k = PLANE_PENALTY_FACTOR * E * dx. With the particle
+# mass rho dx^3 the contact frequency is sqrt(10) c_0 / dx, stable under the CFL step of the
+# solver; the compliance it adds is dx / (10 H) per plane (0.3% of a 60 mm specimen's at
+# dx = 2 mm), and strain is measured on the specimen, not the platen, where that matters.
+PLANE_PENALTY_FACTOR = 10.0
+
+
+@dataclass
+class Plane:
+    """A rigid, free-slip plane: point [m], unit normal into the specimen, velocity [m/s], speed ramp time [s]."""
+
+    name: str
+    point: tuple
+    normal: tuple
+    velocity: tuple = (0.0, 0.0, 0.0)
+    ramp_time: float = 0.0
+
+    def travel(self, time: float) -> float:
+        """Distance factor s(t) of kernels/contact.py ramped_travel, host side."""
+        tr = self.ramp_time
+        if tr <= 0.0:
+            return time
+        return 0.5 * time * time / tr if time < tr else time - 0.5 * tr
+
+    def position(self, time: float) -> np.ndarray:
+        return np.asarray(self.point, float) + np.asarray(self.velocity, float) * self.travel(time)
+
+    def speed_factor(self, time: float) -> float:
+        tr = self.ramp_time
+        return 1.0 if tr <= 0.0 or time >= tr else time / tr
+
+
+class ModelBuilder:
+    """Collects particles (on a lattice of spacing dx) and rigid planes, then finalises a Model."""
+
+    def __init__(self, material: Material, dx: float):
+        self.material = material
+        self.dx = float(dx)
+        self._positions: list[np.ndarray] = []
+        self.planes: list[Plane] = []
+
+    def add_particles(self, positions: np.ndarray) -> None:
+        """Reference positions [m], shape [n, 3], each particle standing for a dx^3 cell."""
+        self._positions.append(np.asarray(positions, dtype=np.float64).reshape(-1, 3))
+
+    def add_plane(self, plane: Plane) -> Plane:
+        n = np.asarray(plane.normal, float)
+        plane.normal = tuple(n / np.linalg.norm(n))
+        self.planes.append(plane)
+        return plane
+
+    def finalize(self, device=None, sigma_c: np.ndarray | None = None) -> "Model":
+        """Build the Model on `device`; `sigma_c` [Pa] per particle, else uniform material.sigma_c."""
+        positions = np.concatenate(self._positions) if self._positions else np.zeros((0, 3))
+        if len(positions) == 0:
+            raise ValueError("the model has no particles")
+        return Model(self.material, self.dx, positions, self.planes, device, sigma_c)
+
+
+class Model:
+    """Reference configuration: positions, volumes, masses, smoothing length, neighbour lists,
+    per-particle strength and rigid planes, all on `device`.
+
+    Attributes:
+        particle_reference_position: X [m], shape [particle_count], vec3.
+        particle_volume: V = dx^3 [m^3]; particle_mass: rho V [kg].
+        particle_sigma_c: intact-particle uniaxial compressive strength [Pa].
+        neighbour_offsets, neighbour_indices: CSR lists of pairs closer than 2h.
+        pair_gradient: V_j grad_i W(X_i - X_j) [1/m] per pair, vec3.
+    """
+
+    def __init__(self, material, dx, positions, planes, device, sigma_c):
+        self.device = wp.get_device(device)
+        self.material = material
+        self.dx = float(dx)
+        self.smoothing_length = SMOOTHING_LENGTH_RATIO * self.dx
+        self.support_radius = SUPPORT_FACTOR * self.smoothing_length
+        # contact radius, a hair under dx/2: float32 rounding of the reference positions
+        # (8 ulp of the largest coordinate) must not make planes touching a face push at t = 0
+        extent = float(np.abs(positions).max()) if len(positions) else 0.0
+        self.particle_radius = 0.5 * self.dx - 8.0 * float(np.finfo(np.float32).eps) * extent
+        self.particle_count = n = len(positions)
+        self.reference_positions_host = positions.astype(np.float32)
+        volume = np.full(n, self.dx**3, dtype=np.float32)
+        if sigma_c is None:
+            sigma_c = np.full(n, material.sigma_c)
+        sigma_c = np.asarray(sigma_c, dtype=np.float64)
+        if sigma_c.shape != (n,):
+            raise ValueError(f"sigma_c has shape {sigma_c.shape}, expected ({n},)")
+        self.sigma_c_host = sigma_c
+        d = self.device
+        self.particle_reference_position = wp.array(self.reference_positions_host, dtype=wp.vec3, device=d)
+        self.particle_volume = wp.array(volume, dtype=float, device=d)
+        self.particle_mass_host = (volume * material.density).astype(np.float64)
+        self.particle_mass = wp.array(volume * material.density, dtype=float, device=d)
+        self.particle_sigma_c = wp.array(sigma_c.astype(np.float32), dtype=float, device=d)
+        self.neighbour_offsets, self.neighbour_indices = neighbour_kernels.build_neighbour_list(
+            self.particle_reference_position, self.support_radius, device=d
+        )
+        self.pair_count = int(self.neighbour_offsets.numpy()[-1])
+        self.pair_gradient = wp.zeros(max(self.pair_count, 1), dtype=wp.vec3, device=d)
+        correction_kernels.launch_pair_gradients(self)
+
+        self.planes = list(planes)
+        self.plane_count = len(self.planes)
+        rows = self.planes or [Plane("none", (0, 0, 0), (0, 0, 1))]
+        self.plane_point = wp.array(np.array([p.point for p in rows], np.float32), dtype=wp.vec3, device=d)
+        self.plane_normal = wp.array(np.array([p.normal for p in rows], np.float32), dtype=wp.vec3, device=d)
+        self.plane_velocity = wp.array(np.array([p.velocity for p in rows], np.float32), dtype=wp.vec3, device=d)
+        self.plane_ramp_time = wp.array(np.array([p.ramp_time for p in rows], np.float32), dtype=float, device=d)
+        self.plane_stiffness = PLANE_PENALTY_FACTOR * material.youngs_modulus * self.dx
+
+    def plane_index(self, name: str) -> int:
+        for k, p in enumerate(self.planes):
+            if p.name == name:
+                return k
+        raise KeyError(f"no plane named {name!r}; planes: {[p.name for p in self.planes]}")
+
+    @property
+    def neighbours_per_particle(self) -> float:
+        return self.pair_count / self.particle_count
+
+    def state(self) -> State:
+        """A fresh State at rest in the reference configuration."""
+        return State(self.particle_count, self.plane_count, self.device)

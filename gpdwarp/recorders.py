@@ -1,0 +1,128 @@
+"""Recorders: history CSV, VTK frames with a ParaView .pvd index, JSON files. All I/O lives here.
+
+Every file stays valid at every moment: CSV rows are flushed whole, JSON and .pvd files are
+written to a temporary file and renamed over the old one.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def write_json_atomic(path: Path, data) -> None:
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as f:
+        json.dump(data, f, indent=2, sort_keys=False, default=_json_default)
+        f.write("\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
+class HistoryRecorder:
+    """Appends rows (dicts with the same keys) to history.csv; the header comes from the first row."""
+
+    def __init__(self, path: Path, append: bool = False):
+        self.path = Path(path)
+        self.rows: list[dict] = []
+        self._file = None
+        self._writer = None
+        if append and self.path.exists():
+            with open(self.path, newline="") as f:
+                for row in csv.DictReader(f):
+                    self.rows.append({k: float(v) for k, v in row.items()})
+            self._file = open(self.path, "a", newline="")
+            self._writer = csv.DictWriter(self._file, fieldnames=list(self.rows[0]) if self.rows else None)
+
+    def record(self, row: dict) -> None:
+        if self._writer is None or self._writer.fieldnames is None:
+            self._file = open(self.path, "w", newline="")
+            self._writer = csv.DictWriter(self._file, fieldnames=list(row))
+            self._writer.writeheader()
+        self._writer.writerow({k: repr(float(v)) for k, v in row.items()})
+        self._file.flush()
+        self.rows.append(dict(row))
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def read_history(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def point_data(model, host: dict, fragment_id: np.ndarray | None = None) -> dict:
+    """VTK point data, SI units, tension-positive stress (see README 'Frames')."""
+    n = model.particle_count
+    sigma = host["particle_stress"].astype(np.float64)
+    principal = np.linalg.eigvalsh(sigma)[:, ::-1]  # descending, tension-positive
+    dev = sigma - np.trace(sigma, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
+    von_mises = np.sqrt(1.5 * np.einsum("nij,nij->n", dev, dev))
+    damage_mode = host["particle_damage"].astype(np.int32)
+    data = {
+        "particle_id": np.arange(n, dtype=np.int32),
+        "displacement": host["particle_displacement"].astype(np.float32),
+        "velocity": host["particle_velocity"].astype(np.float32),
+        "stress": sigma.reshape(n, 9).astype(np.float32),
+        "von_mises": von_mises.astype(np.float32),
+        "principal_stress": principal.astype(np.float32),
+        "damage": (damage_mode != 0).astype(np.float32),
+        "damage_mode": damage_mode,
+        "damage_time": host["particle_damage_time"].astype(np.float32),
+        "sigma_c": model.sigma_c_host.astype(np.float32),
+    }
+    if fragment_id is not None:
+        data["fragment_id"] = fragment_id.astype(np.int32)
+    return data
+
+
+class FrameRecorder:
+    """Writes frames/frame_NNNNNN.vtu (vertex cells at the current positions) and frames.pvd."""
+
+    def __init__(self, run_dir: Path, existing: list[tuple[float, str]] | None = None):
+        self.run_dir = Path(run_dir)
+        self.frame_dir = self.run_dir / "frames"
+        self.frame_dir.mkdir(parents=True, exist_ok=True)
+        self.entries: list[tuple[float, str]] = list(existing or [])
+
+    def write(self, model, host: dict, time: float, step: int, fragment_id=None) -> Path:
+        import meshio
+
+        points = model.reference_positions_host.astype(np.float64) + host["particle_displacement"]
+        n = model.particle_count
+        cells = [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))]
+        name = f"frame_{step:06d}.vtu"
+        path = self.frame_dir / name
+        tmp = self.frame_dir / (name + ".tmp.vtu")
+        meshio.write(tmp, meshio.Mesh(points, cells, point_data=point_data(model, host, fragment_id)), binary=True)
+        os.replace(tmp, path)
+        self.entries = [e for e in self.entries if e[1] != f"frames/{name}"] + [(float(time), f"frames/{name}")]
+        self._write_pvd()
+        return path
+
+    def _write_pvd(self) -> None:
+        lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
+        for t, f in self.entries:
+            lines.append(f'    <DataSet timestep="{t:.9e}" group="" part="0" file="{f}"/>')
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        path = self.run_dir / "frames.pvd"
+        tmp = path.with_name("frames.pvd.tmp")
+        tmp.write_text("\n".join(lines))
+        os.replace(tmp, path)

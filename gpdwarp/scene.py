@@ -1,0 +1,70 @@
+"""Scene interface and registry. A scene names its specimen, loading, material and physics."""
+
+from __future__ import annotations
+
+from gpdwarp.params import Param, ParameterError, resolve
+
+SCENES: dict[str, type["Scene"]] = {}
+
+
+def register(cls):
+    SCENES[cls.name] = cls
+    return cls
+
+
+def get_scene(name: str) -> type["Scene"]:
+    import gpdwarp.scenarios  # noqa: F401  (registers the scenes)
+
+    if name not in SCENES:
+        import difflib
+
+        close = difflib.get_close_matches(name, list(SCENES), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise ParameterError(f"unknown scene '{name}'{hint} (known: {', '.join(sorted(SCENES))})")
+    return SCENES[name]
+
+
+class Scene:
+    """Base class: subclasses set `name`, `description`, `params` and implement the hooks.
+
+    Hooks:
+        build(device) -> (model, solver_options): the Model and GPDSolver keyword arguments.
+        measure(model, host, time) -> dict: one history row from host copies of the state arrays.
+        done(history) -> bool: the scene's question is answered; the run may stop.
+        summarize(history, model) -> dict: figures for summary.json.
+    """
+
+    name = ""
+    description = ""
+    params: dict[str, Param] = {}
+    # default time between history rows and between frames [s]; scenes override
+    record_interval = 1.0e-6
+    frame_interval = 50.0e-6
+
+    def __init__(self, overrides: dict | None = None):
+        self.p = resolve(self.params, overrides or {}, self.name)
+        self.check()
+
+    def check(self) -> None:
+        """Cross-parameter checks; raise ParameterError."""
+
+    @property
+    def duration(self) -> float:
+        """Cap on simulated time [s]."""
+        raise NotImplementedError
+
+    def build(self, device):
+        raise NotImplementedError
+
+    def measure(self, model, host: dict, time: float) -> dict:
+        return {}
+
+    def done(self, history: list[dict]) -> bool:
+        return False
+
+    def summarize(self, history: list[dict], model) -> dict:
+        return {}
+
+    def fragment_ids(self, model, host: dict):
+        """Per-particle fragment label for frames, or None when the scene has no fracture."""
+        return None

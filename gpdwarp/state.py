@@ -1,0 +1,72 @@
+"""Per-step arrays of a simulation: what changes from one step to the next."""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+
+class State:
+    """Time-dependent particle data on the model's device (tension-positive stress, SI units).
+
+    Attributes:
+        particle_displacement: u = x - X [m], shape [particle_count], vec3.
+        particle_velocity: v [m/s], vec3.
+        particle_force: total force at the current u [N], vec3.
+        particle_deformation_gradient: F [-], mat33 (identity for damaged particles).
+        particle_stress: Cauchy stress [Pa], mat33, zero for damaged particles.
+        particle_strain_energy: V psi [J], float.
+        particle_damage: 0 intact, 1 failed in tension, 2 failed in shear, int32.
+        particle_damage_time: time of failure [s], -1 while intact, float.
+        particle_viscous_dissipation: energy dissipated by artificial viscosity [J], float, cumulative.
+        particle_external_work: work done on the particle by rigid planes [J], float, cumulative.
+        plane_force: normal force [N] of plane k on particle i, shape [particle_count, plane_count].
+        time [s], step: host scalars.
+    """
+
+    def __init__(self, particle_count: int, plane_count: int, device):
+        n = particle_count
+        self.particle_displacement = wp.zeros(n, dtype=wp.vec3, device=device)
+        self.particle_velocity = wp.zeros(n, dtype=wp.vec3, device=device)
+        self.particle_force = wp.zeros(n, dtype=wp.vec3, device=device)
+        self.particle_deformation_gradient = wp.array(np.tile(np.eye(3, dtype=np.float32), (n, 1, 1)), dtype=wp.mat33, device=device)
+        self.particle_stress = wp.zeros(n, dtype=wp.mat33, device=device)
+        self.particle_strain_energy = wp.zeros(n, dtype=float, device=device)
+        self.particle_damage = wp.zeros(n, dtype=wp.int32, device=device)
+        self.particle_damage_time = wp.full(n, -1.0, dtype=float, device=device)
+        self.particle_viscous_dissipation = wp.zeros(n, dtype=float, device=device)
+        self.particle_external_work = wp.zeros(n, dtype=float, device=device)
+        self.plane_force = wp.zeros((n, max(plane_count, 1)), dtype=float, device=device)
+        self.time = 0.0
+        self.step = 0
+        # set by the solver once particle_force matches particle_displacement
+        self.force_valid = False
+
+    ARRAY_FIELDS = (
+        "particle_displacement",
+        "particle_velocity",
+        "particle_force",
+        "particle_deformation_gradient",
+        "particle_stress",
+        "particle_strain_energy",
+        "particle_damage",
+        "particle_damage_time",
+        "particle_viscous_dissipation",
+        "particle_external_work",
+        "plane_force",
+    )
+
+    def assign(self, other: "State") -> None:
+        """Copy every array and scalar of `other` into this state."""
+        for name in self.ARRAY_FIELDS:
+            wp.copy(getattr(self, name), getattr(other, name))
+        self.time, self.step, self.force_valid = other.time, other.step, other.force_valid
+
+    def numpy(self) -> dict[str, np.ndarray]:
+        """Host copies of all arrays (for recorders and checkpoints)."""
+        return {name: getattr(self, name).numpy() for name in self.ARRAY_FIELDS}
+
+    def load_numpy(self, arrays: dict[str, np.ndarray], time: float, step: int) -> None:
+        for name in self.ARRAY_FIELDS:
+            getattr(self, name).assign(arrays[name])
+        self.time, self.step, self.force_valid = float(time), int(step), True

@@ -1,0 +1,104 @@
+"""Reusable parts for uniaxial loading of a prism between two rigid free-slip platens."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gpdwarp.geometry import face_layer
+from gpdwarp.measure import energies, layer_mean_displacement, plane_reaction
+from gpdwarp.model import ModelBuilder, Plane
+
+AXES = "xyz"
+
+
+def add_platens(builder: ModelBuilder, lo, hi, axis: int, speed: float, ramp_time: float = 0.0):
+    """A fixed platen on the `lo` face and one moving towards it at `speed` [m/s] on the `hi` face.
+
+    lo, hi: corners of the specimen's box [m]. Strain rate = speed / height.
+    """
+    n = np.zeros(3)
+    n[axis] = 1.0
+    bottom = builder.add_plane(Plane("bottom", tuple(lo), tuple(n)))
+    top_velocity = tuple(-speed * n)
+    top = builder.add_plane(Plane("top", tuple(hi), tuple(-n), velocity=top_velocity, ramp_time=ramp_time))
+    return bottom, top
+
+
+class UniaxialProbe:
+    """Measures a uniaxial test: platen force and stress, nominal and specimen strains, energies.
+
+    Stress and strain here are compression-positive (rock mechanics), named `compressive_*`.
+    Nominal strain = platen travel / height (the paper's definition); it includes the platen
+    contact compliance and the end zones. Specimen strains are those of strain gauges on the
+    middle half of the specimen, as in the laboratory: axially, the mean displacement of the
+    particle layers nearest 1/4 and 3/4 of the height over their distance; laterally, of the
+    two side faces over the middle half of the height. Near the platens the corrected-gradient
+    surface traction is spread over about three particle layers, a zone of thickness ~2 dx
+    whose extra compliance the gauges leave out (see docs/verification.md).
+    """
+
+    def __init__(self, positions: np.ndarray, axis: int, dx: float, top: Plane, area: float, height: float):
+        self.axis = axis
+        self.top = top
+        self.area = area
+        self.height = height
+        c = positions[:, axis]
+        c0 = c.min()
+        middle = np.abs(c - (c0 + 0.5 * (c.max() - c0))) <= 0.25 * (c.max() - c0) + 0.25 * dx
+        self.layers = {}
+        for a in range(3):
+            if a == axis:
+                levels = np.unique(np.round((c - c0) / dx).astype(int))
+                lo_level = levels[np.argmin(np.abs(levels - 0.25 * levels.max()))]
+                hi_level = levels[np.argmin(np.abs(levels - 0.75 * levels.max()))]
+                lo = np.round((c - c0) / dx).astype(int) == lo_level
+                hi = np.round((c - c0) / dx).astype(int) == hi_level
+            else:
+                lo = face_layer(positions, a, "min", dx) & middle
+                hi = face_layer(positions, a, "max", dx) & middle
+            gauge = positions[hi, a].mean() - positions[lo, a].mean()
+            self.layers[a] = (lo, hi, gauge)
+
+    def strain(self, host: dict, a: int) -> float:
+        lo, hi, gauge = self.layers[a]
+        return (layer_mean_displacement(host, hi, a) - layer_mean_displacement(host, lo, a)) / gauge
+
+    def measure(self, model, host: dict, time: float) -> dict:
+        travel = float(np.linalg.norm(self.top.velocity)) * self.top.travel(time)
+        f_top = plane_reaction(model, host, "top")
+        f_bottom = plane_reaction(model, host, "bottom")
+        lateral = [a for a in range(3) if a != self.axis]
+        row = {
+            "platen_displacement": travel,
+            "platen_force": f_top,
+            "support_force": f_bottom,
+            "compressive_stress": f_top / self.area,
+            "area": self.area,
+            "compressive_strain": travel / self.height,
+            "specimen_compressive_strain": -self.strain(host, self.axis),
+            f"specimen_strain_{AXES[lateral[0]]}": self.strain(host, lateral[0]),
+            f"specimen_strain_{AXES[lateral[1]]}": self.strain(host, lateral[1]),
+        }
+        row.update(energies(model, host))
+        return row
+
+
+def fit_elastic_constants(history: list[dict], axis: int, window=(0.2, 1.0)) -> dict:
+    """Young's modulus from the slope of compressive stress against specimen strain, and
+    Poisson's ratio from the slope of mean lateral strain against axial strain, by least
+    squares over rows whose stress lies within `window` of the final stress."""
+    lateral = [f"specimen_strain_{AXES[a]}" for a in range(3) if a != axis]
+    # mean of both platens: the inertia of the specimen (ringing after the start) largely cancels
+    stress = np.array([0.5 * (r["platen_force"] + r["support_force"]) for r in history]) / history[0]["area"] if history else np.zeros(0)
+    eps = np.array([r["specimen_compressive_strain"] for r in history])
+    lat = np.array([0.5 * (r[lateral[0]] + r[lateral[1]]) for r in history])
+    top = stress.max() if len(stress) else 0.0
+    sel = (stress >= window[0] * top) & (stress <= window[1] * top)
+    if sel.sum() < 3:
+        return {"youngs_modulus": float("nan"), "poisson_ratio": float("nan")}
+    E = np.polyfit(eps[sel], stress[sel], 1)[0]
+    nu = np.polyfit(eps[sel], lat[sel], 1)[0]
+    nominal = np.array([r["compressive_strain"] for r in history])
+    E_nominal = np.polyfit(nominal[sel], stress[sel], 1)[0]
+    return {"youngs_modulus": float(E), "poisson_ratio": float(nu), "youngs_modulus_nominal": float(E_nominal),
+            "fit_rows": int(sel.sum())}

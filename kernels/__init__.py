@@ -1,0 +1,6 @@
+"""Warp kernels of gpdwarp, one topic per module, each kernel with a thin launcher beside it.
+
+Import as `gpdwarp.kernels.<topic>`.
+"""
+
+KERNEL_MODULES = ("sph", "neighbours", "material", "correction", "stress", "damage", "forces", "contact", "integrate")

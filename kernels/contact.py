@@ -1,0 +1,100 @@
+"""Contact of particles with rigid, free-slip planes (platens, walls).
+
+A plane k has a unit normal n_k pointing into the specimen and passes through the point
+p_k(t) = p0_k + v_k s_k(t), where s(t) ramps the speed up linearly over ramp_time
+(s = t^2 / (2 t_r) for t < t_r, t - t_r / 2 after). A particle of radius r = dx/2 at x
+overlaps the plane by g = r - (x - p) . n; the plane pushes it with the penalty force
+f = k g n (normal only: free slip), k = penalty_factor E dx. The plane receives -f: the
+per-particle normal forces are kept so that the reaction is summed in a fixed order.
+"""
+
+import warp as wp
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.func
+def ramped_travel(t: float, ramp_time: float):
+    """Distance travelled [s * (m/s)] at unit speed with a linear speed ramp over ramp_time [s]."""
+    if ramp_time <= 0.0:
+        return t
+    if t < ramp_time:
+        return 0.5 * t * t / ramp_time
+    return t - 0.5 * ramp_time
+
+
+@wp.func
+def ramped_speed(t: float, ramp_time: float):
+    """Speed factor ds/dt in [0, 1] of ramped_travel."""
+    if ramp_time <= 0.0 or t >= ramp_time:
+        return 1.0
+    return wp.max(t, 0.0) / ramp_time
+
+
+@wp.kernel
+def apply_plane_contact(
+    reference_position: wp.array[wp.vec3],
+    displacement: wp.array[wp.vec3],
+    plane_point: wp.array[wp.vec3],
+    plane_normal: wp.array[wp.vec3],
+    plane_velocity: wp.array[wp.vec3],
+    plane_ramp_time: wp.array[float],
+    particle_radius: float,
+    stiffness: float,
+    time: float,
+    dt: float,
+    # outputs
+    force: wp.array[wp.vec3],
+    plane_force: wp.array2d[float],
+    external_work: wp.array[float],
+):
+    """Adds plane contact forces to force[i]; plane_force[i, k] is the normal force [N] of plane k on i.
+
+    external_work[i] accumulates the work of the moving planes on particle i over the step
+    that ends at `time` (plane speed taken at mid-step).
+    """
+    i = wp.tid()
+    X = reference_position[i]
+    u = displacement[i]
+    f = force[i]
+    work = float(0.0)
+    t_mid = time - 0.5 * dt
+    for k in range(plane_point.shape[0]):
+        n = plane_normal[k]
+        # distance from the plane summed from small terms: forming x = X + u first would
+        # round the position to ~1e-9 m, a 1 N force noise at the penalty stiffness
+        travel = ramped_travel(time, plane_ramp_time[k])
+        distance = wp.dot(X - plane_point[k], n) + wp.dot(u, n) - travel * wp.dot(plane_velocity[k], n)
+        overlap = particle_radius - distance
+        fn = float(0.0)
+        if overlap > 0.0:
+            fn = stiffness * overlap
+            f += fn * n
+            speed = wp.dot(plane_velocity[k], n) * ramped_speed(t_mid, plane_ramp_time[k])
+            work += fn * speed * dt
+        plane_force[i, k] = fn
+    force[i] = f
+    external_work[i] = external_work[i] + work
+
+
+def launch_plane_contact(model, state, time, dt):
+    if model.plane_count == 0:
+        return
+    wp.launch(
+        apply_plane_contact,
+        dim=model.particle_count,
+        inputs=[
+            model.particle_reference_position,
+            state.particle_displacement,
+            model.plane_point,
+            model.plane_normal,
+            model.plane_velocity,
+            model.plane_ramp_time,
+            model.particle_radius,
+            model.plane_stiffness,
+            float(time),
+            float(dt),
+        ],
+        outputs=[state.particle_force, state.plane_force, state.particle_external_work],
+        device=model.device,
+    )

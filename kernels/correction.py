@@ -1,0 +1,118 @@
+"""Reference kernel gradients per pair and the Bonet-Lok / Randles-Libersky correction matrix.
+
+For particle i over its intact neighbours j (both i and j undamaged):
+
+    M_i = sum_j V_j (X_j - X_i) (x) grad_i W_ij,    L_i = M_i^-1
+
+so that grad u_i = [sum_j V_j (u_j - u_i) (x) grad_i W_ij] L_i is exact for any linear u,
+also at free surfaces (the patch test). M_i is symmetric positive semi-definite; it is
+inverted through its eigen-decomposition with each eigenvalue clamped from below at
+CORRECTION_EIGENVALUE_FLOOR (an interior particle has M = I, a cuboid's corner has a
+smallest eigenvalue of 0.24 at h = 1.2 dx), so that a neighbourhood emptied by
+damage gives a bounded L instead of a singular one.
+"""
+
+import warp as wp
+
+from gpdwarp.kernels.sph import kernel_gradient
+
+wp.set_module_options({"enable_backward": False})
+
+CORRECTION_EIGENVALUE_FLOOR = 0.05
+
+
+@wp.kernel
+def compute_pair_gradients(
+    reference_position: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    smoothing_length: float,
+    # outputs
+    pair_gradient: wp.array[wp.vec3],
+):
+    """pair_gradient[k] = V_j grad_i W(X_i - X_j) [1/m] for the k-th pair (i, j)."""
+    i = wp.tid()
+    xi = reference_position[i]
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbour_indices[k]
+        pair_gradient[k] = particle_volume[j] * kernel_gradient(xi - reference_position[j], smoothing_length)
+
+
+@wp.func
+def clamped_inverse_spd(m: wp.mat33d, floor: wp.float64):
+    """Inverse of a symmetric positive semi-definite matrix, eigenvalues clamped below at `floor`.
+
+    Where no eigenvalue is below the floor the exact inverse is returned (the Jacobi
+    eigen-solver is accurate to about 1e-6 only, too coarse for the patch test).
+    """
+    Q, d = wp.eig3(m)
+    if wp.min(d[0], wp.min(d[1], d[2])) > floor:
+        return wp.inverse(m)
+    one = wp.float64(1.0)
+    inv = wp.vec3d(one / wp.max(d[0], floor), one / wp.max(d[1], floor), one / wp.max(d[2], floor))
+    return Q * wp.diag(inv) * wp.transpose(Q)
+
+
+@wp.kernel
+def compute_correction(
+    reference_position: wp.array[wp.vec3],
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    particle_damage: wp.array[wp.int32],
+    eigenvalue_floor: float,
+    # outputs
+    particle_dirty: wp.array[wp.int32],
+    particle_correction: wp.array[wp.mat33],
+):
+    """Recompute L_i where the intact neighbourhood changed (particle_dirty[i] != 0)."""
+    i = wp.tid()
+    if particle_dirty[i] == 0:
+        return
+    particle_dirty[i] = 0
+    if particle_damage[i] != 0:
+        particle_correction[i] = wp.identity(n=3, dtype=float)
+        return
+    xi = reference_position[i]
+    # float64: L multiplies O(1) displacement gradients under rotation, see kernels/stress.py
+    m = wp.mat33d(0.0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbour_indices[k]
+        if particle_damage[j] == 0:
+            m += wp.mat33d(wp.outer(reference_position[j] - xi, pair_gradient[k]))
+    m = (m + wp.transpose(m)) * wp.float64(0.5)
+    particle_correction[i] = wp.mat33(clamped_inverse_spd(m, wp.float64(eigenvalue_floor)))
+
+
+def launch_pair_gradients(model):
+    wp.launch(
+        compute_pair_gradients,
+        dim=model.particle_count,
+        inputs=[
+            model.particle_reference_position,
+            model.particle_volume,
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.smoothing_length,
+        ],
+        outputs=[model.pair_gradient],
+        device=model.device,
+    )
+
+
+def launch_correction(model, particle_damage, particle_dirty, particle_correction):
+    wp.launch(
+        compute_correction,
+        dim=model.particle_count,
+        inputs=[
+            model.particle_reference_position,
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            particle_damage,
+            CORRECTION_EIGENVALUE_FLOOR,
+        ],
+        outputs=[particle_dirty, particle_correction],
+        device=model.device,
+    )

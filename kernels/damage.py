@@ -1,0 +1,60 @@
+"""Elastic-brittle damage (paper section 2.2) driven by the 3D Hoek-Brown criterion.
+
+Damage codes, also written to every output: 0 intact, 1 failed in tension (the minimum
+compression-positive principal stress was tensile when the criterion was met), 2 failed
+in shear (all principal stresses compressive). Damage is irreversible: D = 1, f = 0.
+"""
+
+import warp as wp
+
+from gpdwarp.kernels.material import hoek_brown_3d_index, principal_values_descending
+
+wp.set_module_options({"enable_backward": False})
+
+INTACT = 0
+FAILED_TENSION = 1
+FAILED_SHEAR = 2
+
+
+@wp.func
+def failure_mode(stress: wp.mat33, sigma_c: float, hb_m: float, hb_s: float):
+    """0 if the tension-positive Cauchy stress [Pa] is inside the 3D Hoek-Brown surface, else 1 or 2."""
+    # tension-positive eigenvalues t0 >= t1 >= t2 become compression-positive s1 = -t2 >= s2 >= s3 = -t0
+    t = principal_values_descending(stress)
+    s1 = -t[2]
+    s2 = -t[1]
+    s3 = -t[0]
+    if hoek_brown_3d_index(s1, s2, s3, sigma_c, hb_m, hb_s) < 0.0:
+        return 0
+    if s3 < 0.0:
+        return 1
+    return 2
+
+
+@wp.kernel
+def evaluate_failure_mode(
+    stress: wp.array[wp.mat33],
+    sigma_c: wp.array[float],
+    hb_m: float,
+    hb_s: float,
+    # outputs
+    mode: wp.array[wp.int32],
+):
+    """Standalone check of failure_mode over an array of stress states (used by tests)."""
+    i = wp.tid()
+    mode[i] = failure_mode(stress[i], sigma_c[i], hb_m, hb_s)
+
+
+@wp.kernel
+def evaluate_hoek_brown_index(
+    principal: wp.array[wp.vec3],
+    sigma_c: float,
+    hb_m: float,
+    hb_s: float,
+    # outputs
+    index: wp.array[float],
+):
+    """hoek_brown_3d_index over compression-positive sorted principal stresses (used by tests)."""
+    i = wp.tid()
+    p = principal[i]
+    index[i] = hoek_brown_3d_index(p[0], p[1], p[2], sigma_c, hb_m, hb_s)

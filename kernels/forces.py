@@ -1,0 +1,126 @@
+"""Particle forces: stress divergence, hourglass control and artificial viscosity, one pass over pairs.
+
+Stress divergence, pairwise antisymmetric (variationally consistent with the
+deformation gradient of kernels/stress.py, so linear momentum is conserved):
+
+    f_i = sum_j V_i V_j (P_i L_i + P_j L_j) grad_i W_ij = V_i sum_j (A_i + A_j) pair_gradient_ij
+
+Zero-energy mode control (Ganzenmueller 2015, CMAME 286:87, eq. 20-24): with
+x_ij = x_i - x_j and X_ij = X_i - X_j, the error of each particle's linear prediction of
+its neighbour's position, projected on the pair, is penalised:
+
+    delta_ij = ((F_i + F_j) X_ij - 2 x_ij) . x_ij / |x_ij|
+    f_i += (alpha_hg / 2) E V_i V_j W(X_ij) / |X_ij|^2 delta_ij x_ij / |x_ij|
+
+It vanishes for every affine deformation, so it does not change the elastic response.
+
+Monaghan artificial viscosity (Monaghan 1992), for approaching pairs only:
+
+    mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2),  Pi_ij = (-alpha c mu_ij + beta mu_ij^2) / rho
+    f_i += -m_i m_j Pi_ij grad_i W_ij
+
+Only pairs of two intact particles interact here; damaged particles meet others
+through contact only.
+"""
+
+import warp as wp
+
+from gpdwarp.kernels.sph import wendland_c2, wendland_c2_derivative
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.kernel
+def compute_forces(
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    reference_position: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    particle_mass: wp.array[float],
+    displacement: wp.array[wp.vec3],
+    velocity: wp.array[wp.vec3],
+    deformation_gradient: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    damage: wp.array[wp.int32],
+    smoothing_length: float,
+    youngs_modulus: float,
+    density: float,
+    sound_speed: float,
+    hourglass_alpha: float,
+    viscosity_alpha: float,
+    viscosity_beta: float,
+    # outputs
+    force: wp.array[wp.vec3],
+    viscous_power: wp.array[float],
+):
+    i = wp.tid()
+    f = wp.vec3(0.0)
+    if damage[i] != 0:
+        force[i] = f
+        viscous_power[i] = 0.0
+        return
+    h = smoothing_length
+    Xi = reference_position[i]
+    ui = displacement[i]
+    vi = velocity[i]
+    Ai = pk1_corrected[i]
+    Fi = deformation_gradient[i]
+    Vi = particle_volume[i]
+    mi = particle_mass[i]
+    f_visc = wp.vec3(0.0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbour_indices[k]
+        if damage[j] != 0:
+            continue
+        f += Vi * ((Ai + pk1_corrected[j]) * pair_gradient[k])
+        X_ij = Xi - reference_position[j]
+        x_ij = X_ij + ui - displacement[j]
+        r = wp.length(x_ij)
+        if r < 1.0e-6 * h:
+            continue
+        e = x_ij / r
+        R2 = wp.dot(X_ij, X_ij)
+        R = wp.sqrt(R2)
+        if hourglass_alpha > 0.0:
+            delta = wp.dot((Fi + deformation_gradient[j]) * X_ij - 2.0 * x_ij, e)
+            w = Vi * particle_volume[j] * wendland_c2(R, h) / R2
+            f += (0.5 * hourglass_alpha * youngs_modulus * w * delta) * e
+        if viscosity_alpha > 0.0 or viscosity_beta > 0.0:
+            vr = wp.dot(vi - velocity[j], x_ij)
+            if vr < 0.0:
+                mu = h * vr / (r * r + 0.01 * h * h)
+                pi = (-viscosity_alpha * sound_speed * mu + viscosity_beta * mu * mu) / density
+                # grad_i W in the current configuration, magnitude taken at the reference distance
+                f_visc += (-mi * particle_mass[j] * pi * wendland_c2_derivative(R, h)) * e
+    force[i] = f + f_visc
+    viscous_power[i] = wp.dot(f_visc, vi)
+
+
+def launch_forces(model, solver, state, force_out):
+    wp.launch(
+        compute_forces,
+        dim=model.particle_count,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            model.particle_reference_position,
+            model.particle_volume,
+            model.particle_mass,
+            state.particle_displacement,
+            state.particle_velocity,
+            state.particle_deformation_gradient,
+            solver.particle_pk1_corrected,
+            state.particle_damage,
+            model.smoothing_length,
+            model.material.youngs_modulus,
+            model.material.density,
+            model.material.p_wave_speed,
+            solver.hourglass_alpha,
+            solver.viscosity_alpha,
+            solver.viscosity_beta,
+        ],
+        outputs=[force_out, solver.particle_viscous_power],
+        device=model.device,
+    )
