@@ -18,6 +18,10 @@ from gpdwarp.state import State
 # solver; the compliance it adds is dx / (10 H) per plane (0.3% of a 60 mm specimen's at
 # dx = 2 mm), and strain is measured on the specimen, not the platen, where that matters.
 PLANE_PENALTY_FACTOR = 10.0
+# Particle-particle contact (kernels/contact.py): range 0.8 dx, stiffness E dx. A particle
+# may touch ~12 others; sqrt(12) c_0 / dx is still stable under the CFL step.
+CONTACT_DISTANCE_RATIO = 0.8
+CONTACT_PENALTY_FACTOR = 1.0
 
 
 @dataclass
@@ -64,12 +68,21 @@ class ModelBuilder:
         self.planes.append(plane)
         return plane
 
-    def finalize(self, device=None, sigma_c: np.ndarray | None = None) -> "Model":
-        """Build the Model on `device`; `sigma_c` [Pa] per particle, else uniform material.sigma_c."""
+    @property
+    def particle_count(self) -> int:
+        return sum(len(p) for p in self._positions)
+
+    def finalize(self, device=None, sigma_c: np.ndarray | None = None, breakable: np.ndarray | None = None) -> "Model":
+        """Build the Model on `device`.
+
+        Args:
+            sigma_c: per-particle strength [Pa]; default the uniform material.sigma_c.
+            breakable: per-particle bool, False for particles that never fail (default: all can fail).
+        """
         positions = np.concatenate(self._positions) if self._positions else np.zeros((0, 3))
         if len(positions) == 0:
             raise ValueError("the model has no particles")
-        return Model(self.material, self.dx, positions, self.planes, device, sigma_c)
+        return Model(self.material, self.dx, positions, self.planes, device, sigma_c, breakable)
 
 
 class Model:
@@ -80,11 +93,12 @@ class Model:
         particle_reference_position: X [m], shape [particle_count], vec3.
         particle_volume: V = dx^3 [m^3]; particle_mass: rho V [kg].
         particle_sigma_c: intact-particle uniaxial compressive strength [Pa].
+        particle_breakable: 1 where the damage law applies, 0 for particles that never fail.
         neighbour_offsets, neighbour_indices: CSR lists of pairs closer than 2h.
         pair_gradient: V_j grad_i W(X_i - X_j) [1/m] per pair, vec3.
     """
 
-    def __init__(self, material, dx, positions, planes, device, sigma_c):
+    def __init__(self, material, dx, positions, planes, device, sigma_c, breakable=None):
         self.device = wp.get_device(device)
         self.material = material
         self.dx = float(dx)
@@ -109,6 +123,9 @@ class Model:
         self.particle_mass_host = (volume * material.density).astype(np.float64)
         self.particle_mass = wp.array(volume * material.density, dtype=float, device=d)
         self.particle_sigma_c = wp.array(sigma_c.astype(np.float32), dtype=float, device=d)
+        breakable = np.ones(n, bool) if breakable is None else np.asarray(breakable, bool)
+        self.particle_breakable_host = breakable
+        self.particle_breakable = wp.array(breakable.astype(np.int32), dtype=wp.int32, device=d)
         self.neighbour_offsets, self.neighbour_indices = neighbour_kernels.build_neighbour_list(
             self.particle_reference_position, self.support_radius, device=d
         )
@@ -124,6 +141,8 @@ class Model:
         self.plane_velocity = wp.array(np.array([p.velocity for p in rows], np.float32), dtype=wp.vec3, device=d)
         self.plane_ramp_time = wp.array(np.array([p.ramp_time for p in rows], np.float32), dtype=float, device=d)
         self.plane_stiffness = PLANE_PENALTY_FACTOR * material.youngs_modulus * self.dx
+        self.contact_distance = CONTACT_DISTANCE_RATIO * self.dx
+        self.contact_stiffness = CONTACT_PENALTY_FACTOR * material.youngs_modulus * self.dx
 
     def plane_index(self, name: str) -> int:
         for k, p in enumerate(self.planes):

@@ -18,6 +18,8 @@ from gpdwarp.state import State
 # 0.3 keeps a margin for fragments in contact and large rotations.
 CFL_FACTOR = 0.3
 
+CONTACT_CHECK_INTERVAL = 20
+
 # Ganzenmueller's hourglass coefficient (dimensionless, with our kernel normalisation); 0.1 is
 # TrixiParticles' default for the same formula. It vanishes for affine fields.
 HOURGLASS_ALPHA = 0.1
@@ -34,6 +36,11 @@ class GPDSolver:
     Args:
         model: the reference configuration.
         damage: evaluate the 3D Hoek-Brown criterion every step (elastic-brittle damage).
+        contact: particle-particle contact for damaged and separated particles (default: on
+            with damage). It starts once the first particle has failed: the damage counter is
+            read every CONTACT_CHECK_INTERVAL steps, so the step path stays free of host syncs.
+        release_time: time [s] over which a failed particle's traction falls to zero (kernels/damage.py);
+            default dx / c_R, 0 for the instantaneous release of the paper's literal law.
         hourglass_alpha, viscosity_alpha, viscosity_beta: numerical stabilisation (see constants).
     """
 
@@ -41,12 +48,18 @@ class GPDSolver:
         self,
         model: Model,
         damage: bool = False,
+        contact: bool | None = None,
+        release_time: float | None = None,
         hourglass_alpha: float = HOURGLASS_ALPHA,
         viscosity_alpha: float = VISCOSITY_ALPHA,
         viscosity_beta: float = VISCOSITY_BETA,
     ):
         self.model = model
         self.damage_enabled = bool(damage)
+        self.contact_enabled = self.damage_enabled if contact is None else bool(contact)
+        if release_time is None:
+            release_time = model.dx / model.material.rayleigh_wave_speed
+        self.release_time = float(release_time)
         self.hourglass_alpha = float(hourglass_alpha)
         self.viscosity_alpha = float(viscosity_alpha)
         self.viscosity_beta = float(viscosity_beta)
@@ -55,6 +68,11 @@ class GPDSolver:
         self.particle_dirty = wp.ones(n, dtype=wp.int32, device=d)
         self.particle_pk1_corrected = wp.zeros(n, dtype=wp.mat33, device=d)
         self.particle_viscous_power = wp.zeros(n, dtype=float, device=d)
+        self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
+        self.contact_active = False
+        if self.contact_enabled:
+            self.particle_position = wp.zeros(n, dtype=wp.vec3, device=d)
+            self.contact_grid = wp.HashGrid(128, 128, 128, device=d)
 
     def stable_time_step(self) -> float:
         """CFL-limited step [s] from the P-wave speed."""
@@ -67,11 +85,18 @@ class GPDSolver:
     def update_forces(self, state: State) -> None:
         """Stress and forces at the state's displacement, without advancing time."""
         m = self.model
-        correction_kernels.launch_correction(m, state.particle_damage, self.particle_dirty, self.particle_correction)
-        stress_kernels.launch_stress(m, self, state, state, state.time)
-        force_kernels.launch_forces(m, self, state, state.particle_force)
+        correction_kernels.launch_correction(m, self, state, state.time)
+        stress_kernels.launch_stress(m, self, state, state, state.time, 0.0)
+        force_kernels.launch_forces(m, self, state, state.particle_force, state.time)
         contact_kernels.launch_plane_contact(m, state, state.time, 0.0)
+        self._update_contact_activity(state)
+        if self.contact_active:
+            contact_kernels.launch_particle_contact(m, self, state)
         state.force_valid = True
+
+    def _update_contact_activity(self, state: State) -> None:
+        if self.contact_enabled and not self.contact_active:
+            self.contact_active = bool(np.any(state.particle_damage.numpy() != 0))
 
     def step(self, state_in: State, state_out: State, dt: float) -> None:
         """Advance from state_in (time t) to state_out (time t + dt)."""
@@ -80,12 +105,22 @@ class GPDSolver:
             self.update_forces(state_in)
         t_new = state_in.time + dt
         integrate_kernels.launch_kick_drift(m, state_in, state_out, dt)
-        correction_kernels.launch_correction(m, state_in.particle_damage, self.particle_dirty, self.particle_correction)
-        stress_kernels.launch_stress(m, self, state_in, state_out, t_new)
-        force_kernels.launch_forces(m, self, state_out, state_out.particle_force)
+        correction_kernels.launch_correction(m, self, state_in, t_new)
+        stress_kernels.launch_stress(m, self, state_in, state_out, t_new, dt)
+        force_kernels.launch_forces(m, self, state_out, state_out.particle_force, t_new)
         wp.copy(state_out.particle_external_work, state_in.particle_external_work)
         contact_kernels.launch_plane_contact(m, state_out, t_new, dt)
+        if self.contact_enabled and not self.contact_active and (state_in.step + 1) % CONTACT_CHECK_INTERVAL == 0:
+            self.contact_active = int(self.damage_counter.numpy()[0]) > 0
+        if self.contact_active:
+            contact_kernels.launch_particle_contact(m, self, state_out)
         integrate_kernels.launch_kick(m, self, state_in, state_out, dt)
         state_out.time = t_new
         state_out.step = state_in.step + 1
         state_out.force_valid = True
+
+    def reset_caches(self, state: State) -> None:
+        """After loading a state (restart): correction matrices and contact activity from its damage."""
+        self.invalidate_correction()
+        self.contact_active = False
+        self._update_contact_activity(state)

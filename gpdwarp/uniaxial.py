@@ -4,11 +4,28 @@ from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.geometry import face_layer
+from gpdwarp.geometry import cuboid, face_layer
+from gpdwarp.material import Material
 from gpdwarp.measure import energies, layer_mean_displacement, plane_reaction
 from gpdwarp.model import ModelBuilder, Plane
 
 AXES = "xyz"
+
+
+def prism_between_platens(size, dx: float, speed: float, ramp_time: float = 0.0, axis: int = 1,
+                          material: Material | None = None):
+    """A prism of `size` [m] with its corner at the origin, loaded along `axis` by platens.
+
+    Returns (builder, positions, probe); add particle strengths to the builder's finalize,
+    and `platen_layers(positions, axis, dx)` as its `breakable=~...` for a fracture scene.
+    """
+    builder = ModelBuilder(material or Material(), dx)
+    positions = cuboid(size, dx)
+    builder.add_particles(positions)
+    _, top = add_platens(builder, (0.0, 0.0, 0.0), tuple(size), axis, speed, ramp_time)
+    lateral = [size[a] for a in range(3) if a != axis]
+    probe = UniaxialProbe(positions, axis, dx, top, lateral[0] * lateral[1], size[axis])
+    return builder, positions, probe
 
 
 def add_platens(builder: ModelBuilder, lo, hi, axis: int, speed: float, ramp_time: float = 0.0):
@@ -22,6 +39,18 @@ def add_platens(builder: ModelBuilder, lo, hi, axis: int, speed: float, ramp_tim
     top_velocity = tuple(-speed * n)
     top = builder.add_plane(Plane("top", tuple(hi), tuple(-n), velocity=top_velocity, ramp_time=ramp_time))
     return bottom, top
+
+
+def platen_layers(positions: np.ndarray, axis: int, dx: float) -> np.ndarray:
+    """The particle layers in contact with the two platens.
+
+    A fracture scene keeps them from failing. Their corrected-gradient stress carries the
+    boundary-layer error of the loaded face: under quasi-static compression the contact
+    layer shows a lateral tension of 6-9% of the axial stress (the next layer under 1%),
+    which would fail it in tension, at 3.7% of its compressive strength, long before the
+    specimen. Like the end caps of a laboratory specimen, they stay elastic.
+    """
+    return face_layer(positions, axis, "min", dx) | face_layer(positions, axis, "max", dx)
 
 
 class UniaxialProbe:

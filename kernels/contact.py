@@ -98,3 +98,89 @@ def launch_plane_contact(model, state, time, dt):
         outputs=[state.particle_force, state.plane_force, state.particle_external_work],
         device=model.device,
     )
+
+
+# Particle-particle contact ---------------------------------------------------------------
+#
+# Pairs that do not interact through the continuum (one of them damaged, or two intact
+# particles that were never neighbours) repel each other when their centres come closer
+# than contact_distance, with the penalty f = k (d_c - r) x_ij / r, k = E dx. A damaged
+# particle is traction free: at the lattice spacing dx > d_c it carries nothing, and only
+# a closing of the crack by (dx - d_c) brings it into contact. Candidates come from a
+# hash grid on the current positions, so fragments may fly anywhere.
+
+
+@wp.kernel
+def compute_current_positions(
+    reference_position: wp.array[wp.vec3],
+    displacement: wp.array[wp.vec3],
+    # outputs
+    position: wp.array[wp.vec3],
+):
+    i = wp.tid()
+    position[i] = reference_position[i] + displacement[i]
+
+
+@wp.kernel
+def apply_particle_contact(
+    grid: wp.uint64,
+    reference_position: wp.array[wp.vec3],
+    position: wp.array[wp.vec3],
+    damage: wp.array[wp.int32],
+    contact_distance: float,
+    bonded_distance: float,
+    stiffness: float,
+    # outputs
+    force: wp.array[wp.vec3],
+):
+    i = wp.tid()
+    xi = position[i]
+    Xi = reference_position[i]
+    di = damage[i]
+    f = wp.vec3(0.0)
+    dc2 = contact_distance * contact_distance
+    bonded2 = bonded_distance * bonded_distance
+    query = wp.hash_grid_query(grid, xi, contact_distance)
+    j = int(0)
+    while wp.hash_grid_query_next(query, j):
+        if j == i:
+            continue
+        d = xi - position[j]
+        r2 = wp.dot(d, d)
+        if r2 >= dc2:
+            continue
+        if di == 0 and damage[j] == 0:
+            D = Xi - reference_position[j]
+            if wp.dot(D, D) < bonded2:
+                continue  # an unbroken pair: the continuum handles it
+        r = wp.sqrt(r2)
+        if r > 1.0e-9 * contact_distance:
+            f += (stiffness * (contact_distance - r) / r) * d
+    force[i] = force[i] + f
+
+
+def launch_particle_contact(model, solver, state):
+    d = model.device
+    wp.launch(
+        compute_current_positions,
+        dim=model.particle_count,
+        inputs=[model.particle_reference_position, state.particle_displacement],
+        outputs=[solver.particle_position],
+        device=d,
+    )
+    solver.contact_grid.build(solver.particle_position, model.contact_distance)
+    wp.launch(
+        apply_particle_contact,
+        dim=model.particle_count,
+        inputs=[
+            solver.contact_grid.id,
+            model.particle_reference_position,
+            solver.particle_position,
+            state.particle_damage,
+            model.contact_distance,
+            model.support_radius,
+            model.contact_stiffness,
+        ],
+        outputs=[state.particle_force],
+        device=d,
+    )

@@ -1,6 +1,6 @@
 """Reference kernel gradients per pair and the Bonet-Lok / Randles-Libersky correction matrix.
 
-For particle i over its intact neighbours j (both i and j undamaged):
+For particle i over its bonded neighbours j (both with interaction factor f > 0):
 
     M_i = sum_j V_j (X_j - X_i) (x) grad_i W_ij,    L_i = M_i^-1
 
@@ -14,6 +14,7 @@ damage gives a bounded L instead of a singular one.
 
 import warp as wp
 
+from gpdwarp.kernels.damage import interaction_factor
 from gpdwarp.kernels.sph import kernel_gradient
 
 wp.set_module_options({"enable_backward": False})
@@ -61,6 +62,9 @@ def compute_correction(
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
     particle_damage: wp.array[wp.int32],
+    particle_damage_time: wp.array[float],
+    time: float,
+    release_time: float,
     eigenvalue_floor: float,
     # outputs
     particle_dirty: wp.array[wp.int32],
@@ -71,7 +75,7 @@ def compute_correction(
     if particle_dirty[i] == 0:
         return
     particle_dirty[i] = 0
-    if particle_damage[i] != 0:
+    if interaction_factor(particle_damage[i], particle_damage_time[i], time, release_time) <= 0.0:
         particle_correction[i] = wp.identity(n=3, dtype=float)
         return
     xi = reference_position[i]
@@ -79,7 +83,7 @@ def compute_correction(
     m = wp.mat33d(0.0)
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
-        if particle_damage[j] == 0:
+        if interaction_factor(particle_damage[j], particle_damage_time[j], time, release_time) > 0.0:
             m += wp.mat33d(wp.outer(reference_position[j] - xi, pair_gradient[k]))
     m = (m + wp.transpose(m)) * wp.float64(0.5)
     particle_correction[i] = wp.mat33(clamped_inverse_spd(m, wp.float64(eigenvalue_floor)))
@@ -101,7 +105,7 @@ def launch_pair_gradients(model):
     )
 
 
-def launch_correction(model, particle_damage, particle_dirty, particle_correction):
+def launch_correction(model, solver, state, time):
     wp.launch(
         compute_correction,
         dim=model.particle_count,
@@ -110,9 +114,12 @@ def launch_correction(model, particle_damage, particle_dirty, particle_correctio
             model.neighbour_offsets,
             model.neighbour_indices,
             model.pair_gradient,
-            particle_damage,
+            state.particle_damage,
+            state.particle_damage_time,
+            float(time),
+            solver.release_time,
             CORRECTION_EIGENVALUE_FLOOR,
         ],
-        outputs=[particle_dirty, particle_correction],
+        outputs=[solver.particle_dirty, solver.particle_correction],
         device=model.device,
     )

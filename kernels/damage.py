@@ -2,7 +2,20 @@
 
 Damage codes, also written to every output: 0 intact, 1 failed in tension (the minimum
 compression-positive principal stress was tensile when the criterion was met), 2 failed
-in shear (all principal stresses compressive). Damage is irreversible: D = 1, f = 0.
+in shear (all principal stresses compressive). Damage is irreversible: D = 1 for good.
+
+Traction release. The interaction factor f of a failed particle falls linearly from 1 to
+0 over release_time after the failure time t_f:
+
+    f(t) = clamp(1 - (t - t_f) / release_time, 0, 1)
+
+and while f > 0 the particle keeps its bonds with its stress scaled by f. The default
+release_time is dx / c_R, the time a crack running at the Rayleigh-wave speed takes to
+cross the particle: it bounds how fast damage can hop from particle to particle by c_R.
+With release_time = 0 (the paper's literal law) f drops in one step; the stress release
+of one particle then fails its neighbours within a step or two through the explicit
+scheme's numerical precursor (information moves one support radius, 8 c_p, per step),
+and damage sweeps a 60 mm specimen in 5 us (measured; docs/fracture.md).
 """
 
 import warp as wp
@@ -14,6 +27,16 @@ wp.set_module_options({"enable_backward": False})
 INTACT = 0
 FAILED_TENSION = 1
 FAILED_SHEAR = 2
+
+
+@wp.func
+def interaction_factor(damage: int, damage_time: float, time: float, release_time: float):
+    """f in [0, 1]: 1 intact, falling to 0 over release_time after failure."""
+    if damage == 0:
+        return 1.0
+    if release_time <= 0.0:
+        return 0.0
+    return wp.clamp(1.0 - (time - damage_time) / release_time, 0.0, 1.0)
 
 
 @wp.func

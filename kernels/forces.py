@@ -19,12 +19,13 @@ Monaghan artificial viscosity (Monaghan 1992), for approaching pairs only:
     mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2),  Pi_ij = (-alpha c mu_ij + beta mu_ij^2) / rho
     f_i += -m_i m_j Pi_ij grad_i W_ij
 
-Only pairs of two intact particles interact here; damaged particles meet others
-through contact only.
+Only bonded pairs (both interaction factors f > 0) interact here, the hourglass
+penalty scaled by f_i f_j; fully released particles meet others through contact only.
 """
 
 import warp as wp
 
+from gpdwarp.kernels.damage import interaction_factor
 from gpdwarp.kernels.sph import wendland_c2, wendland_c2_derivative
 
 wp.set_module_options({"enable_backward": False})
@@ -43,6 +44,9 @@ def compute_forces(
     deformation_gradient: wp.array[wp.mat33],
     pk1_corrected: wp.array[wp.mat33],
     damage: wp.array[wp.int32],
+    damage_time: wp.array[float],
+    time: float,
+    release_time: float,
     smoothing_length: float,
     youngs_modulus: float,
     density: float,
@@ -56,7 +60,8 @@ def compute_forces(
 ):
     i = wp.tid()
     f = wp.vec3(0.0)
-    if damage[i] != 0:
+    f_i = interaction_factor(damage[i], damage_time[i], time, release_time)
+    if f_i <= 0.0:
         force[i] = f
         viscous_power[i] = 0.0
         return
@@ -71,7 +76,8 @@ def compute_forces(
     f_visc = wp.vec3(0.0)
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
-        if damage[j] != 0:
+        f_j = interaction_factor(damage[j], damage_time[j], time, release_time)
+        if f_j <= 0.0:
             continue
         f += Vi * ((Ai + pk1_corrected[j]) * pair_gradient[k])
         X_ij = Xi - reference_position[j]
@@ -85,7 +91,7 @@ def compute_forces(
         if hourglass_alpha > 0.0:
             delta = wp.dot((Fi + deformation_gradient[j]) * X_ij - 2.0 * x_ij, e)
             w = Vi * particle_volume[j] * wendland_c2(R, h) / R2
-            f += (0.5 * hourglass_alpha * youngs_modulus * w * delta) * e
+            f += (0.5 * hourglass_alpha * youngs_modulus * w * delta * f_i * f_j) * e
         if viscosity_alpha > 0.0 or viscosity_beta > 0.0:
             vr = wp.dot(vi - velocity[j], x_ij)
             if vr < 0.0:
@@ -97,7 +103,7 @@ def compute_forces(
     viscous_power[i] = wp.dot(f_visc, vi)
 
 
-def launch_forces(model, solver, state, force_out):
+def launch_forces(model, solver, state, force_out, time):
     wp.launch(
         compute_forces,
         dim=model.particle_count,
@@ -113,6 +119,9 @@ def launch_forces(model, solver, state, force_out):
             state.particle_deformation_gradient,
             solver.particle_pk1_corrected,
             state.particle_damage,
+            state.particle_damage_time,
+            float(time),
+            solver.release_time,
             model.smoothing_length,
             model.material.youngs_modulus,
             model.material.density,

@@ -5,16 +5,16 @@ Total-Lagrangian GPD/SPH (Bonet and Lok 1999; Ganzenmueller 2015):
     grad u_i = [sum_j V_j (u_j - u_i) (x) grad_i W_ij] L_i      (intact pairs only)
     F_i = I + grad u_i,  E_i = (F^T F - I)/2,  S_i = lambda tr E I + 2 mu E,  P_i = F_i S_i
 
-The force kernel needs A_i = P_i L_i; it is formed here once per particle. A damaged
-particle (in the state read at the start of the step) is traction free: zero stress,
-zero A, and it takes no part in any sum. A particle that meets the criterion in this
-step is written out as damaged; its neighbours' correction matrices are flagged for
-recomputation before the next step.
+The force kernel needs A_i = P_i L_i; it is formed here once per particle. A particle
+that meets the criterion is written out as damaged; its stress is scaled by the
+interaction factor f (kernels/damage.py) until f = 0, from when it is traction free and
+out of every sum. Its neighbours' correction matrices are flagged for recomputation for
+the step in which that happens.
 """
 
 import warp as wp
 
-from gpdwarp.kernels.damage import failure_mode
+from gpdwarp.kernels.damage import failure_mode, interaction_factor
 from gpdwarp.kernels.material import (
     cauchy_stress,
     green_lagrange_strain,
@@ -32,6 +32,7 @@ def compute_stress(
     particle_volume: wp.array[float],
     particle_correction: wp.array[wp.mat33],
     particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
     displacement: wp.array[wp.vec3],
     damage_in: wp.array[wp.int32],
     damage_time_in: wp.array[float],
@@ -40,7 +41,9 @@ def compute_stress(
     hb_m: float,
     hb_s: float,
     damage_enabled: int,
+    release_time: float,
     time: float,
+    dt: float,
     # outputs
     deformation_gradient: wp.array[wp.mat33],
     stress: wp.array[wp.mat33],
@@ -49,12 +52,22 @@ def compute_stress(
     damage_out: wp.array[wp.int32],
     damage_time_out: wp.array[float],
     particle_dirty: wp.array[wp.int32],
+    damage_counter: wp.array[wp.int32],
 ):
     i = wp.tid()
     d_in = damage_in[i]
+    t_fail = damage_time_in[i]
     damage_out[i] = d_in
-    damage_time_out[i] = damage_time_in[i]
-    if d_in != 0:
+    damage_time_out[i] = t_fail
+    start = neighbour_offsets[i]
+    end = neighbour_offsets[i + 1]
+    f_i = interaction_factor(d_in, t_fail, time, release_time)
+    if d_in != 0 and f_i > 0.0 and interaction_factor(d_in, t_fail, time + dt, release_time) <= 0.0:
+        # the release completes in the next step: its neighbours drop it from their correction then
+        particle_dirty[i] = 1
+        for k in range(start, end):
+            particle_dirty[neighbour_indices[k]] = 1
+    if f_i <= 0.0:
         deformation_gradient[i] = wp.identity(n=3, dtype=float)
         stress[i] = wp.mat33(0.0)
         pk1_corrected[i] = wp.mat33(0.0)
@@ -64,11 +77,9 @@ def compute_stress(
     # The pair sum and the strain are formed in float64: under a large rotation grad u has
     # O(1) entries whose float32 round-off alone would give a spurious stress near 1e-6 E.
     h = wp.mat33d(0.0)
-    start = neighbour_offsets[i]
-    end = neighbour_offsets[i + 1]
     for k in range(start, end):
         j = neighbour_indices[k]
-        if damage_in[j] == 0:
+        if interaction_factor(damage_in[j], damage_time_in[j], time, release_time) > 0.0:
             h += wp.mat33d(wp.outer(displacement[j] - ui, pair_gradient[k]))
     L = particle_correction[i]
     grad_u_d = h * wp.mat33d(L)
@@ -78,24 +89,24 @@ def compute_stress(
     S = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
     sigma = cauchy_stress(F, S)
     deformation_gradient[i] = F
-    if damage_enabled != 0:
+    if d_in == 0 and damage_enabled != 0 and particle_breakable[i] != 0:
         mode = failure_mode(sigma, particle_sigma_c[i], hb_m, hb_s)
         if mode != 0:
             damage_out[i] = mode
             damage_time_out[i] = time
-            stress[i] = wp.mat33(0.0)  # traction free from the step it fails
-            pk1_corrected[i] = wp.mat33(0.0)
-            strain_energy[i] = 0.0
-            particle_dirty[i] = 1
-            for k in range(start, end):
-                particle_dirty[neighbour_indices[k]] = 1
-            return
-    stress[i] = sigma
-    pk1_corrected[i] = F * S * L
-    strain_energy[i] = 0.5 * wp.ddot(S, E) * particle_volume[i]
+            wp.atomic_add(damage_counter, 0, 1)
+            f_i = interaction_factor(mode, time, time, release_time)
+            if f_i <= 0.0:
+                # instantaneous release: traction free from this step, out of every sum from the next
+                particle_dirty[i] = 1
+                for k in range(start, end):
+                    particle_dirty[neighbour_indices[k]] = 1
+    stress[i] = f_i * sigma
+    pk1_corrected[i] = f_i * (F * S * L)
+    strain_energy[i] = f_i * 0.5 * wp.ddot(S, E) * particle_volume[i]
 
 
-def launch_stress(model, solver, state_in, state_out, time):
+def launch_stress(model, solver, state_in, state_out, time, dt):
     wp.launch(
         compute_stress,
         dim=model.particle_count,
@@ -106,6 +117,7 @@ def launch_stress(model, solver, state_in, state_out, time):
             model.particle_volume,
             solver.particle_correction,
             model.particle_sigma_c,
+            model.particle_breakable,
             state_out.particle_displacement,
             state_in.particle_damage,
             state_in.particle_damage_time,
@@ -114,7 +126,9 @@ def launch_stress(model, solver, state_in, state_out, time):
             model.material.hb_m,
             model.material.hb_s,
             int(solver.damage_enabled),
+            solver.release_time,
             float(time),
+            float(dt),
         ],
         outputs=[
             state_out.particle_deformation_gradient,
@@ -124,6 +138,7 @@ def launch_stress(model, solver, state_in, state_out, time):
             state_out.particle_damage,
             state_out.particle_damage_time,
             solver.particle_dirty,
+            solver.damage_counter,
         ],
         device=model.device,
     )

@@ -5,15 +5,11 @@ come back as the input E and nu (verification of the core engine). The modulus f
 platen travel (youngs_modulus_nominal) also carries the platen and end-zone compliance.
 """
 
-from gpdwarp.geometry import cuboid
-from gpdwarp.material import Material
-from gpdwarp.model import ModelBuilder
-from gpdwarp.params import Param
+from gpdwarp.params import Param, ParameterError
 from gpdwarp.scene import Scene, register
-from gpdwarp.uniaxial import UniaxialProbe, add_platens, fit_elastic_constants
+from gpdwarp.uniaxial import fit_elastic_constants, prism_between_platens
 
-WIDTH, HEIGHT, THICKNESS = 0.050, 0.060, 0.020  # x, y (load axis), z [m]
-AXIS = 1
+SIZE = (0.050, 0.060, 0.020)  # x (width), y (height, load axis), z (thickness) [m]
 
 
 @register
@@ -26,36 +22,29 @@ class UCSElastic(Scene):
         "strain_end": Param(4.0e-4, "-", "nominal strain at which the run stops", low=0.0, high=5.0e-3, low_open=True),
         "ramp_time": Param(100.0e-6, "s", "platen speed ramp from rest", low=0.0, high=1.0e-2),
     }
-    record_interval = 1.0e-6
 
     def check(self):
-        from gpdwarp.params import ParameterError
-
-        if THICKNESS / self.p["dx"] < 3:
-            raise ParameterError(f"parameter 'dx' = {self.p['dx']} leaves fewer than 3 particles across the 20 mm thickness; accepted is dx <= {THICKNESS / 3:.4g} m")
+        if SIZE[2] / self.p["dx"] < 3:
+            raise ParameterError(f"parameter 'dx' = {self.p['dx']} leaves fewer than 3 particles across the 20 mm "
+                                 f"thickness; accepted is dx <= {SIZE[2] / 3:.4g} m")
 
     @property
     def duration(self):
-        return self.p["strain_end"] * HEIGHT / self.p["speed"] + 0.5 * self.p["ramp_time"]
+        return self.p["strain_end"] * SIZE[1] / self.p["speed"] + 0.5 * self.p["ramp_time"]
 
     @property
     def frame_interval(self):
         return self.duration / 10.0
 
     def build(self, device):
-        dx = self.p["dx"]
-        builder = ModelBuilder(Material(), dx)
-        positions = cuboid((WIDTH, HEIGHT, THICKNESS), dx)
-        builder.add_particles(positions)
-        _, top = add_platens(builder, (0, 0, 0), (WIDTH, HEIGHT, THICKNESS), AXIS, self.p["speed"], self.p["ramp_time"])
-        self.probe = UniaxialProbe(positions, AXIS, dx, top, WIDTH * THICKNESS, HEIGHT)
+        builder, _, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.p["ramp_time"])
         return builder.finalize(device), {"damage": False}
 
     def measure(self, model, host, time):
         return self.probe.measure(model, host, time)
 
     def summarize(self, history, model):
-        fit = fit_elastic_constants(history, AXIS)
+        fit = fit_elastic_constants(history, self.probe.axis)
         mat = model.material
         return {
             "youngs_modulus_measured": fit["youngs_modulus"],

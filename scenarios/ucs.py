@@ -1,0 +1,83 @@
+"""ucs: dynamic uniaxial compression of the paper's heterogeneous 60 x 50 x 20 mm prism (sections 3.2-3.3).
+
+Table 2 material, Weibull particle strength (shape omega, scale sigma_c = 200 MPa), one
+platen fixed and one moving at `speed` (strain rate = speed / 0.06 m). The run stops once
+the stress has fallen below stop_ratio x peak and the fragment count has not changed for
+settle_time, or at strain_cap.
+"""
+
+from gpdwarp.fracture import FractureProbe, summarize_fracture
+from gpdwarp.heterogeneity import weibull_strength
+from gpdwarp.params import Param, ParameterError
+from gpdwarp.scene import Scene, register
+from gpdwarp.uniaxial import platen_layers, prism_between_platens
+
+SIZE = (0.050, 0.060, 0.020)  # x (width), y (height, load axis), z (thickness) [m]
+
+
+@register
+class UCS(Scene):
+    name = "ucs"
+    description = "dynamic uniaxial compression of the heterogeneous 60 x 50 x 20 mm prism, with fracture"
+    params = {
+        "dx": Param(2.0e-3, "m", "particle spacing", low=0.25e-3, high=10.0e-3),
+        "speed": Param(2.0, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=200.0, low_open=True),
+        "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
+        "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
+        "strain_cap": Param(0.02, "-", "nominal strain at which the run stops at the latest", low=0.0, high=0.2, low_open=True),
+        "stop_ratio": Param(0.3, "-", "stop once stress < stop_ratio x peak ...", low=0.0, high=1.0),
+        "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),
+        "ramp_time": Param(30.0e-6, "s", "platen speed ramp from rest (see docs/fracture.md)", low=0.0, high=1.0e-2),
+    }
+
+    def check(self):
+        if SIZE[2] / self.p["dx"] < 3:
+            raise ParameterError(f"parameter 'dx' = {self.p['dx']} leaves fewer than 3 particles across the 20 mm "
+                                 f"thickness; accepted is dx <= {SIZE[2] / 3:.4g} m")
+
+    @property
+    def duration(self):
+        return self.p["strain_cap"] * SIZE[1] / self.p["speed"] + 0.5 * self.p["ramp_time"]
+
+    @property
+    def _peak_time_estimate(self):
+        return 0.004 * SIZE[1] / self.p["speed"]  # peak strains are a few 0.1%
+
+    @property
+    def record_interval(self):
+        return min(1.0e-6, self._peak_time_estimate / 300.0)
+
+    @property
+    def frame_interval(self):
+        return self._peak_time_estimate / 8.0
+
+    def build(self, device):
+        builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.p["ramp_time"])
+        sigma_c = weibull_strength(builder.particle_count, self.p["omega"], builder.material.sigma_c, self.p["seed"])
+        breakable = ~platen_layers(positions, self.probe.axis, self.p["dx"])
+        model = builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
+        self.fracture = FractureProbe(model, fragment_interval=min(5.0e-6, self._peak_time_estimate / 40.0))
+        return model, {"damage": True}
+
+    def measure(self, model, host, time):
+        row = self.probe.measure(model, host, time)
+        row.update(self.fracture.measure(host, time))
+        self._last_damage = host["particle_damage"]
+        return row
+
+    def done(self, history):
+        peak = max(r["compressive_stress"] for r in history)
+        now = history[-1]
+        if peak <= 0.0 or now["compressive_stress"] >= self.p["stop_ratio"] * peak or now["damaged_fraction"] == 0.0:
+            return False
+        recent = [r["fragments"] for r in history if r["time"] >= now["time"] - self.p["settle_time"]]
+        return history[0]["time"] < now["time"] - self.p["settle_time"] and min(recent) == max(recent)
+
+    def summarize(self, history, model):
+        out = summarize_fracture(history, self.fracture, self._last_damage)
+        out["strain_rate"] = self.p["speed"] / SIZE[1]
+        out["seed"] = self.p["seed"]
+        return out
+
+    def fragment_ids(self, model, host):
+        return self.fracture.fragments(host["particle_damage"])["labels"]
