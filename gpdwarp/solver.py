@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import warp as wp
 
@@ -86,7 +88,10 @@ class GPDSolver:
         """Stress and forces at the state's displacement, without advancing time."""
         m = self.model
         correction_kernels.launch_correction(m, self, state, state.time)
-        stress_kernels.launch_stress(m, self, state, state, state.time, 0.0)
+        # the stress kernel reads the damage of every neighbour: it must not read the arrays it writes
+        before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
+                                 particle_damage_time=wp.clone(state.particle_damage_time))
+        stress_kernels.launch_stress(m, self, before, state, state.time, 0.0)
         force_kernels.launch_forces(m, self, state, state.particle_force, state.time)
         contact_kernels.launch_plane_contact(m, state, state.time, 0.0)
         self._update_contact_activity(state)

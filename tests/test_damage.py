@@ -1,0 +1,134 @@
+"""Heterogeneity and elastic-brittle damage: Weibull statistics, traction-free damaged particles,
+patch test around damage, emptied neighbourhoods, and failure along a stress path."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from gpdwarp.heterogeneity import weibull_mean, weibull_strength, weibull_variance
+from gpdwarp.kernels.material import hoek_brown_3d_index  # noqa: F401  (the function under test lives there)
+from helpers import block, reference_positions, set_displacement
+
+
+@pytest.mark.parametrize("omega", [5.0, 10.0, 20.0])
+def test_weibull_samples_match_distribution(omega):
+    """Mean and variance within 4 standard errors of their Gamma formulas, and a KS test at 1%."""
+    n, scale = 20000, 200e6
+    x = weibull_strength(n, omega, scale, seed=42)
+    mean, var = weibull_mean(omega, scale), weibull_variance(omega, scale)
+    assert abs(x.mean() - mean) < 4.0 * math.sqrt(var / n)
+    # standard error of the sample variance ~ sqrt((mu4 - var^2) / n); with mu4 <= 5 var^2 for these shapes
+    assert abs(x.var() - var) < 4.0 * math.sqrt(4.0 * var * var / n)
+    assert stats.kstest(x / scale, stats.weibull_min(omega).cdf).pvalue > 0.01
+    # PHYSICS.md: mean = 0.918, 0.951, 0.974 of the scale for omega = 5, 10, 20
+    assert weibull_mean(omega, 1.0) == pytest.approx({5.0: 0.918, 10.0: 0.951, 20.0: 0.974}[omega], abs=5e-4)
+
+
+def test_weibull_is_reproducible_from_seed():
+    a = weibull_strength(1000, 10.0, 200e6, seed=7)
+    np.testing.assert_array_equal(a, weibull_strength(1000, 10.0, 200e6, seed=7))
+    assert not np.array_equal(a, weibull_strength(1000, 10.0, 200e6, seed=8))
+
+
+def damaged_block(device, damaged_mask_fn, dx=2.0e-3, size=(0.026, 0.026, 0.026)):
+    model, solver = block(size, dx, device, damage=True, release_time=0.0)
+    X = reference_positions(model)
+    damage = damaged_mask_fn(X).astype(np.int32)
+    state = model.state()
+    state.particle_damage.assign(damage)
+    state.particle_damage_time.assign(np.where(damage != 0, 0.0, -1.0).astype(np.float32))
+    return model, solver, state, X, damage != 0
+
+
+def test_damaged_particle_is_traction_free_and_exerts_no_force(device):
+    """A damaged particle in a uniformly strained block: zero stress, zero force on itself,
+    and removing it leaves its neighbours' forces those of the intact patch (it exerts none)."""
+    c = np.array([0.013, 0.013, 0.013])
+    model, solver, state, X, dead = damaged_block(device, lambda X: np.linalg.norm(X - c, axis=1) < 1.0e-3)
+    assert dead.sum() == 1
+    A = np.diag([-1e-3, 2e-4, 2e-4])
+    set_displacement(state, X @ A.T)
+    solver.update_forces(state)
+    assert np.all(state.particle_stress.numpy()[dead] == 0.0)
+    assert np.all(state.particle_force.numpy()[dead] == 0.0)
+    # intact particles anywhere, also next to the damaged one, still see the exact F (patch test):
+    # their correction matrices were rebuilt without it. Round-off bound as in test_elastic_kernels.
+    F = state.particle_deformation_gradient.numpy()[~dead]
+    assert np.abs(F - (np.eye(3) + A)).max() / np.abs(A).max() < 1e-4
+    # and their uniform stress is what a uniform strain gives, to float32 round-off
+    sigma = state.particle_stress.numpy()[~dead]
+    assert np.ptp(sigma[:, 0, 0]) < 1e-4 * np.abs(sigma[:, 0, 0]).max()
+
+
+def test_neighbourhood_emptied_by_damage_gives_no_nan(device, rng):
+    """Particles left with 0, 1, 2 or 3 intact neighbours: finite stress, force and motion."""
+    def mask(X):
+        dead = rng.random(len(X)) < 0.85  # most neighbourhoods keep only a few intact particles
+        return dead
+
+    model, solver, state, X, dead = damaged_block(device, mask, size=(0.016, 0.016, 0.016))
+    counts = np.diff(model.neighbour_offsets.numpy())
+    idx = model.neighbour_indices.numpy()
+    intact_neighbours = np.array([np.sum(~dead[idx[o:o + c]]) for o, c in zip(model.neighbour_offsets.numpy()[:-1], counts)])
+    assert set(range(4)) <= set(intact_neighbours[~dead].tolist())
+    set_displacement(state, rng.normal(0.0, 2e-6, X.shape))
+    b = model.state()
+    dt = solver.stable_time_step()
+    for _ in range(200):
+        solver.step(state, b, dt)
+        state, b = b, state
+    for name in ("particle_stress", "particle_force", "particle_velocity", "particle_displacement"):
+        assert np.isfinite(getattr(state, name).numpy()).all(), name
+    # no runaway: velocities stay at the scale the 2 um noise sets (c_p * strain ~ 3687 * 1e-3 = 4 m/s)
+    assert np.abs(state.particle_velocity.numpy()).max() < 20.0
+
+
+@pytest.mark.parametrize("path, expected_mode", [("confined compression", 2), ("uniaxial tension", 1)])
+def test_particle_fails_on_a_stress_path_where_the_criterion_says(device, path, expected_mode):
+    """Homogeneous deformation ramps a small block along a stress path; every particle sees the
+    same stress (patch test). The load at which the solver marks damage brackets the root of
+    the criterion evaluated independently (float64 NumPy) on the solver's own Cauchy stress,
+    to the bisection's resolution, and the mode is the one the criterion's rule gives."""
+    nu = 0.21
+
+    def strain(x):
+        if path == "confined compression":  # lateral expansion held to 80% of Poisson's: s3 ~ 6% of s1
+            return np.diag([0.8 * nu * x, -x, 0.8 * nu * x])
+        return np.diag([x, -nu * x, -nu * x])  # uniaxial tension
+
+    def trial(x):
+        model, solver = block((0.010, 0.010, 0.010), 2.0e-3, device, damage=True, release_time=0.0)
+        state = model.state()
+        set_displacement(state, reference_positions(model) @ strain(x).T)
+        solver.update_forces(state)
+        return state.particle_damage.numpy(), state.particle_stress.numpy()
+
+    lo, hi = 0.0, 2e-2
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        damage, _ = trial(mid)
+        if np.any(damage):
+            hi = mid
+        else:
+            lo = mid
+    damage, _ = trial(hi)
+    # float32 round-off spreads the particles' stresses by ~1e-6: some fail at hi, all a hair above,
+    # every one in the expected mode
+    assert np.any(damage != 0) and np.all(damage[damage != 0] == expected_mode)
+    damage, _ = trial(hi * (1.0 + 1e-4))
+    assert np.all(damage == expected_mode)
+    # the stress at the last intact load is inside the criterion, at the failing one outside
+    for x, sign in ((lo, -1), (hi, +1)):
+        model, solver = block((0.010, 0.010, 0.010), 2.0e-3, device, damage=False)
+        state = model.state()
+        set_displacement(state, reference_positions(model) @ strain(x).T)
+        solver.update_forces(state)
+        t = np.linalg.eigvalsh(state.particle_stress.numpy()[0].astype(np.float64))[::-1]
+        s1, s2, s3 = -t[2], -t[1], -t[0]
+        sc, m, s = 200e6, 25.0, 0.86
+        tau = math.sqrt((s1 - s2) ** 2 + (s2 - s3) ** 2 + (s3 - s1) ** 2) / 3.0
+        f = 4.5 * tau * tau / sc + 3.0 / (2.0 * math.sqrt(2.0)) * m * tau - m * 0.5 * (s1 + s3) - s * sc
+        # within the bisection's resolution the index is ~0: allow 1e-4 sigma_c of float32 noise
+        assert sign * f > -1e-4 * sc

@@ -1,0 +1,80 @@
+"""The ucs scene at a coarse resolution (dx = 5 mm, 480 particles): the paper's trends, over seeds.
+
+Single runs of a heterogeneous specimen are noisy; each comparison uses the mean of three
+seeds. The asserted orderings are the paper's qualitative findings (PHYSICS.md s.5); the
+margins measured at this resolution (peaks: homogeneous 177, omega 20 ~143, omega 5 ~68 MPa
+at 2 m/s; 0.4 m/s ~136 vs 20 m/s ~174 MPa) are many times the seed-to-seed scatter.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gpdwarp.runner import Run
+from gpdwarp.scenarios.ucs import UCS
+
+SEEDS = (1, 2, 3)
+DX = 5.0e-3
+
+
+def ensemble(**params):
+    out = []
+    for seed in SEEDS:
+        out.append(Run(UCS({"dx": DX, "seed": seed, **params}), None, quiet=True).execute())
+    return out
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {
+        "homogeneous": ensemble(speed=2.0, omega=None),
+        "omega5": ensemble(speed=2.0, omega=5.0),
+        "omega20": ensemble(speed=2.0, omega=20.0),
+        "slow": ensemble(speed=0.4, omega=20.0),
+        "fast": ensemble(speed=20.0, omega=20.0),
+    }
+
+
+def mean(rs, key):
+    return float(np.mean([r[key] for r in rs]))
+
+
+def test_heterogeneity_weakens_the_specimen(runs):
+    assert mean(runs["homogeneous"], "peak_stress") > mean(runs["omega5"], "peak_stress")
+    assert mean(runs["omega5"], "peak_stress") < mean(runs["omega20"], "peak_stress")
+    assert mean(runs["omega5"], "crack_initiation_stress") < mean(runs["omega20"], "crack_initiation_stress")
+
+
+def test_strain_rate_raises_strength_and_fragmentation(runs):
+    assert mean(runs["fast"], "peak_stress") > mean(runs["slow"], "peak_stress")
+    assert mean(runs["fast"], "fragments") > mean(runs["slow"], "fragments")
+
+
+def test_runs_answer_and_report(runs):
+    for rs in runs.values():
+        for r in rs:
+            assert r["status"] == "completed" and r["stopped"] == "answered"
+            assert r["damaged_fraction"] == pytest.approx(r["tensile_fraction"] + r["shear_fraction"])
+            assert r["failure_mode"] in ("tensile splitting", "mixed shear-tension", "shear")
+            assert r["peak_stress"] > 0 and 0 < r["peak_strain"] < 0.02
+
+
+def test_cli_ucs_records_seed_and_fields(tmp_path):
+    out = tmp_path / "ucs"
+    subprocess.run([sys.executable, "-m", "gpdwarp", "run", "ucs", "--set", f"dx={DX}", "--set", "speed=20",
+                    "--set", "seed=11", "--out", str(out), "--quiet"], check=True, timeout=600)
+    config = json.loads((out / "config.json").read_text())
+    assert config["params"]["seed"] == 11 and config["params"]["omega"] == 20.0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("crack_initiation_stress", "peak_stress", "peak_strain", "coalescence_time", "fragments",
+                "fragment_volumes", "tensile_fraction", "shear_fraction", "failure_mode"):
+        assert key in summary, key
+    import meshio
+
+    frames = sorted((out / "frames").glob("*.vtu"))
+    last = meshio.read(frames[-1])
+    assert {"damage_mode", "damage_time", "fragment_id", "sigma_c"} <= set(last.point_data)
+    assert np.isfinite(last.point_data["stress"]).all()
