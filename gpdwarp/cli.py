@@ -6,7 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
+import warp as wp
+
 from gpdwarp.params import ParameterError, parse_assignments
+
+wp.config.quiet = True  # Warp's start-up banner and module-load lines are not for users
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED_RUN = 3
@@ -28,6 +32,15 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _add_run_args(sub.add_parser("run", help="run one scene into a run directory"))
     sub.add_parser("list", help="list scenes and their parameters")
+    st = sub.add_parser("study", help="run one of the paper's studies and tabulate it next to the paper")
+    st.add_argument("name", help="ucs-strain-rate or ucs-heterogeneity")
+    st.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="ucs parameter for every case")
+    st.add_argument("--out", type=Path, default=None, help="study directory (default runs/study-NAME); complete runs are reused")
+    st.add_argument("--workers", type=int, default=2, help="parallel runs (processes), default 2")
+    st.add_argument("--device", default="cpu")
+    from gpdwarp.render.cli import add_commands
+
+    add_commands(sub)
     return parser
 
 
@@ -65,6 +78,17 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_study(args) -> int:
+    from gpdwarp.study import run_study
+
+    if args.workers < 1:
+        raise ParameterError(f"--workers = {args.workers} is not accepted: a positive integer is")
+    _device(args.device)
+    out = args.out or Path("runs") / f"study-{args.name}"
+    run_study(args.name, out, parse_assignments(args.set), workers=args.workers, device=args.device)
+    return 0
+
+
 def cmd_list(args) -> int:
     import gpdwarp.scenarios  # noqa: F401
     from gpdwarp.scene import SCENES
@@ -80,7 +104,9 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return {"run": cmd_run, "list": cmd_list}[args.command](args)
+        from gpdwarp.render.cli import run_render
+
+        return {"run": cmd_run, "list": cmd_list, "study": cmd_study, "render": run_render}[args.command](args)
     except ParameterError as exc:
         print(f"gpdwarp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

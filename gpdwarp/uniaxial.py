@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.geometry import cuboid, face_layer
+from gpdwarp.geometry import cuboid, face_layer, lattice_counts
 from gpdwarp.material import Material
 from gpdwarp.measure import energies, layer_mean_displacement, plane_reaction
 from gpdwarp.model import ModelBuilder, Plane
@@ -20,6 +20,9 @@ def prism_between_platens(size, dx: float, speed: float, ramp_time: float = 0.0,
     and `platen_layers(positions, axis, dx)` as its `breakable=~...` for a fracture scene.
     """
     builder = ModelBuilder(material or Material(), dx)
+    # the lattice tiles round(size / dx) cells per axis: platens, area and height follow it, so a
+    # spacing that does not divide the nominal size gives a slightly different, consistent specimen
+    size = tuple(float(c) * dx for c in lattice_counts(size, dx))
     positions = cuboid(size, dx)
     builder.add_particles(positions)
     _, top = add_platens(builder, (0.0, 0.0, 0.0), tuple(size), axis, speed, ramp_time)

@@ -1,0 +1,127 @@
+"""`gpdwarp render RUN_DIR`: frames, strip, movie and plots of a run directory into RUN_DIR/render/.
+
+Only the standard library is imported at module level, so building the CLI parser stays cheap.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_BAD_INPUT = 2
+DEFAULT_VIEWS = "front,oblique,cut"
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """'WIDTHxHEIGHT' in pixels -> (width, height); ValueError naming the accepted form."""
+    try:
+        w, h = (int(v) for v in str(text).lower().split("x"))
+    except ValueError:
+        raise ValueError(f"size {text!r} is not accepted; accepted: WIDTHxHEIGHT in pixels, e.g. 800x800") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise ValueError(f"size {text!r} is not accepted; accepted: 16 to 8192 pixels each way")
+    return w, h
+
+
+def parse_views(text: str) -> tuple[str, ...]:
+    from gpdwarp.render.frames import VIEWS
+
+    views = tuple(v.strip() for v in str(text).split(",") if v.strip())
+    bad = [v for v in views if v not in VIEWS]
+    if bad or not views:
+        raise ValueError(f"--views {text!r} is not accepted; accepted: a comma-separated list of {', '.join(VIEWS)}")
+    return tuple(dict.fromkeys(views))
+
+
+def add_commands(subparsers) -> None:
+    """Register `render` on the `gpdwarp` sub-command parsers."""
+    p = subparsers.add_parser(
+        "render", help="render a run directory's frames, strip, movie and plots into RUN_DIR/render/",
+        description="Off-screen renders of a run directory. With none of --frames/--strip/--movie/--plots it "
+                    "makes all four: one PNG per frame per view, the crack-evolution strip, the movie "
+                    "(MP4 and GIF) and the plots the run's history.csv allows; naming some makes only those.")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a run directory written by `gpdwarp run`")
+    p.add_argument("--views", default=DEFAULT_VIEWS, help=f"comma-separated views (default {DEFAULT_VIEWS})")
+    p.add_argument("--every", type=int, default=1, metavar="N",
+                   help="render every N-th frame, and the last (default 1)")
+    p.add_argument("--frames", action="store_true", help="make the per-frame PNGs")
+    p.add_argument("--strip", action="store_true", help="make the crack-evolution strip (render/strip.png)")
+    p.add_argument("--movie", action="store_true", help="make render/movie.mp4 and render/movie.gif (implies --frames)")
+    p.add_argument("--plots", action="store_true", help="make the plots of history.csv")
+    p.add_argument("--strip-frames", type=int, default=5, metavar="N", help="frames in the strip (default 5)")
+    p.add_argument("--color", default="stress", choices=("stress", "grey"),
+                   help="intact rock coloured by axial stress (default) or translucent grey")
+    p.add_argument("--size", default="800x800", metavar="WxH", help="image size in pixels (default 800x800)")
+    p.add_argument("--fps", type=float, default=10.0, help="movie frames per second (default 10)")
+    p.add_argument("--out", type=Path, default=None, help="output directory (default RUN_DIR/render)")
+    p.set_defaults(func=run_render)
+
+
+def _error(text: str) -> int:
+    print(f"gpdwarp render: error: {text}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def run_render(args) -> int:
+    """Carry out `gpdwarp render`; 0 on success, 2 on bad input (the message names the missing thing)."""
+    run_dir = Path(args.run_dir)
+    if not run_dir.is_dir():
+        return _error(f"run directory '{run_dir}' does not exist or is not a directory")
+    try:
+        views = parse_views(args.views)
+        size = parse_size(args.size)
+    except ValueError as exc:
+        return _error(str(exc))
+    if args.every < 1:
+        return _error(f"--every {args.every} is not accepted; accepted: an integer >= 1")
+    if args.strip_frames < 1:
+        return _error(f"--strip-frames {args.strip_frames} is not accepted; accepted: an integer >= 1")
+    if not (args.fps > 0):
+        return _error(f"--fps {args.fps} is not accepted; accepted: a positive number")
+    want_all = not (args.frames or args.strip or args.movie or args.plots)
+    do_frames = want_all or args.frames or args.movie
+    do_strip, do_movie, do_plots = want_all or args.strip, want_all or args.movie, want_all or args.plots
+    out = Path(args.out) if args.out is not None else run_dir / "render"
+
+    from gpdwarp.render import frames as F
+    from gpdwarp.render import plots as P
+
+    written: list[Path] = []
+    if do_frames or do_strip:
+        try:
+            frames = F.list_frames(run_dir)
+        except F.RenderInputError as exc:
+            return _error(str(exc))
+        out.mkdir(parents=True, exist_ok=True)
+        chosen = F.select_frames(frames, args.every)
+        with F.make_renderer(run_dir, chosen, window_size=size, color=args.color) as renderer:
+            images = {}
+            if do_frames:
+                images = F.render_frames(renderer, chosen, views, out)
+                written += [p for v in views for p in images[v]]
+            if do_strip:
+                written.append(F.render_strip(renderer, frames, views, out / "strip.png", args.strip_frames))
+        if do_movie:
+            written += F.write_movie(images, out, fps=args.fps)
+    if do_plots:
+        plots = P.plots_for_run(run_dir, out)
+        if not plots and not want_all:
+            return _error(f"no plots: '{run_dir / 'history.csv'}' is missing or has no rows")
+        written += plots
+    n_png = sum(1 for p in written if p.suffix == ".png")
+    print(f"render: {n_png} PNG{'s' if n_png != 1 else ''}"
+          + "".join(f", {p.name}" for p in written if p.suffix in (".mp4", ".gif") or p.name == "strip.png")
+          + f" in {out}")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Stand-alone entry (`python -m gpdwarp.render.cli RUN_DIR ...`), same as `gpdwarp render`."""
+    parser = argparse.ArgumentParser(prog="gpdwarp")
+    add_commands(parser.add_subparsers(dest="command", required=True))
+    return run_render(parser.parse_args(["render", *(sys.argv[1:] if argv is None else argv)]))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,285 @@
+"""Plots of run histories and studies (matplotlib, Agg backend): stress-strain, DIF, fragments, NSCB crack.
+
+Every function returns the matplotlib Figure (built on the Agg canvas, outside pyplot, so nothing needs
+closing) and, given `path`, also writes it as PNG. Pass `ax` to draw into an axes of your own instead.
+Inputs are SI (Pa, m, s, N); the axes show MPa, %, mm, us, kN as labelled.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+# The paper's Table 4: platen speed [m/s] and dynamic increase factor of the UCS; strain rate = speed / 0.06 m.
+PAPER_SPECIMEN_HEIGHT = 0.06
+PAPER_SPEEDS = (0.06, 0.4, 2.0, 4.0, 8.0, 10.0, 20.0, 30.0, 40.0)
+PAPER_DIF = (1.000, 1.047, 1.345, 1.458, 1.583, 1.784, 1.908, 1.962, 2.056)
+PAPER_STRAIN_RATES = tuple(v / PAPER_SPECIMEN_HEIGHT for v in PAPER_SPEEDS)
+
+# marker colours of the paper's stress-strain figures
+MARKERS = {
+    "crack_initiation": ("red", "crack initiation"),
+    "peak": ("green", "peak"),
+    "coalescence": ("blue", "crack coalescence"),
+}
+
+
+def _figure(figsize, nrows: int = 1, ax=None, **subplots):
+    """(figure, axes) on the Agg canvas, outside pyplot: no GUI backend, no global figure registry to leak."""
+    if ax is not None:
+        return ax.figure, ax
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, 1, **subplots)
+
+
+def _finish(fig, path):
+    if path is not None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.stem + ".tmp.png")
+        fig.savefig(tmp, dpi=150, bbox_inches="tight")
+        os.replace(tmp, path)
+    return fig
+
+
+# ------------------------------------------------------------------------------------------- input
+
+
+def load_history(path: Path) -> dict[str, np.ndarray]:
+    """history.csv (or a run directory) as column name -> float array; {} when missing or empty."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "history.csv"
+    if not path.is_file():
+        return {}
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        rows = [r for r in reader if len(r) == len(header or [])]
+    if not header:
+        return {}
+    data = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def load_summary(path: Path) -> dict:
+    """summary.json (or a run directory) as a dict; {} when missing or unreadable."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "summary.json"
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _value(summary: dict, key: str) -> float | None:
+    v = (summary or {}).get(key)
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _strain_at_stress(stress: np.ndarray, strain: np.ndarray, target: float) -> float | None:
+    """Strain where the curve first reaches `target` stress (linear interpolation), or None."""
+    above = np.nonzero(stress >= target)[0]
+    if above.size == 0:
+        return None
+    i = int(above[0])
+    if i == 0:
+        return float(strain[0])
+    s0, s1 = stress[i - 1], stress[i]
+    w = (target - s0) / (s1 - s0) if s1 != s0 else 1.0
+    return float(strain[i - 1] + w * (strain[i] - strain[i - 1]))
+
+
+def characteristic_points(history: dict, summary: dict | None) -> dict[str, tuple[float, float]]:
+    """(strain [-], stress [Pa]) of crack initiation, peak and coalescence, from summary.json keys when present.
+
+    crack initiation: `crack_initiation_strain` if given, else the first point of the curve at
+    `crack_initiation_stress`; peak: `peak_strain`, `peak_stress`; coalescence: `coalescence_strain`,
+    `coalescence_stress`. Missing or null keys leave the point out.
+    """
+    summary = summary or {}
+    points = {}
+    stress = np.asarray(history.get("compressive_stress", []), dtype=np.float64)
+    strain = np.asarray(history.get("compressive_strain", []), dtype=np.float64)
+    s = _value(summary, "crack_initiation_stress")
+    if s is not None:
+        e = _value(summary, "crack_initiation_strain")
+        if e is None and stress.size:
+            e = _strain_at_stress(stress, strain, s)
+        if e is not None:
+            points["crack_initiation"] = (e, s)
+    for name in ("peak", "coalescence"):
+        s, e = _value(summary, f"{name}_stress"), _value(summary, f"{name}_strain")
+        if s is not None and e is not None:
+            points[name] = (e, s)
+    return points
+
+
+# ------------------------------------------------------------------------------------------- plots
+
+
+def stress_strain(history: dict, summary: dict | None = None, path=None, title: str | None = None, ax=None):
+    """Compressive stress [MPa] against compressive strain [%], crack initiation / peak / coalescence marked
+    red / green / blue (from summary.json keys when they exist)."""
+    fig, ax = _figure((5.5, 4.2), ax=ax)
+    strain = np.asarray(history["compressive_strain"], dtype=np.float64)
+    stress = np.asarray(history["compressive_stress"], dtype=np.float64)
+    ax.plot(strain * 100.0, stress / 1e6, color="black", lw=1.4, label="simulation")
+    for name, (e, s) in characteristic_points(history, summary).items():
+        color, label = MARKERS[name]
+        ax.plot([e * 100.0], [s / 1e6], "o", color=color, ms=7, label=f"{label} ({s / 1e6:.1f} MPa)", zorder=5)
+    ax.set_xlabel("compressive strain [%]")
+    ax.set_ylabel("compressive stress [MPa]")
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=min(0.0, float(np.nanmin(stress)) / 1e6 if stress.size else 0.0))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    if title:
+        ax.set_title(title)
+    return _finish(fig, path)
+
+
+def fit_power_law(rates, values) -> tuple[float, float]:
+    """Least squares in log-log space: values = a * rates**n; returns (a, n)."""
+    x = np.log(np.asarray(rates, dtype=np.float64))
+    y = np.log(np.asarray(values, dtype=np.float64))
+    if x.size < 2 or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError("a power-law fit needs at least two positive (rate, value) pairs")
+    n, log_a = np.polyfit(x, y, 1)
+    return float(np.exp(log_a)), float(n)
+
+
+def dif_vs_strain_rate(rates=None, difs=None, path=None, paper: bool = True, label: str = "gpdwarp",
+                       fit: bool = True, ax=None):
+    """Dynamic increase factor against strain rate [1/s] on a log axis, with a fitted power law
+    DIF = a * rate^n (fitted to `rates`/`difs` when given, else to the paper's points) and the paper's
+    Table 4 points. Returns (figure, (a, n) or None)."""
+    fig, ax = _figure((5.5, 4.2), ax=ax)
+    have_own = rates is not None and difs is not None and len(rates) > 0
+    if paper:
+        ax.plot(PAPER_STRAIN_RATES, PAPER_DIF, "s", mfc="none", color="tab:blue", label="paper (Table 4)")
+    if have_own:
+        ax.plot(rates, difs, "o", color="tab:red", label=label)
+    coeffs = None
+    fit_x, fit_y = (rates, difs) if have_own else (PAPER_STRAIN_RATES, PAPER_DIF) if paper else (None, None)
+    if fit and fit_x is not None and len(fit_x) >= 2:
+        a, n = coeffs = fit_power_law(fit_x, fit_y)
+        xs = np.geomspace(min(fit_x), max(fit_x), 100)
+        ax.plot(xs, a * xs**n, "--", color="tab:red" if have_own else "tab:blue",
+                label=f"fit DIF = {a:.3f} rate^{n:.3f}")
+    ax.set_xscale("log")
+    ax.set_xlabel("strain rate [1/s]")
+    ax.set_ylabel("DIF (dynamic / quasi-static UCS) [-]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="best", fontsize=8)
+    return _finish(fig, path), coeffs
+
+
+def fragment_counts(labels, counts, path=None, title: str = "fragments", ylabel: str = "number of fragments", ax=None):
+    """Bars of fragment counts, one per label (e.g. per loading rate or per size class)."""
+    labels, counts = list(labels), list(counts)
+    if len(labels) != len(counts):
+        raise ValueError(f"{len(labels)} labels but {len(counts)} counts; they must pair up")
+    fig, ax = _figure((max(4.0, 0.7 * len(labels) + 2.0), 4.0), ax=ax)
+    bars = ax.bar([str(s) for s in labels], counts, color="tab:gray", edgecolor="black")
+    ax.bar_label(bars, fmt="%g", fontsize=8)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, axis="y")
+    return _finish(fig, path)
+
+
+def crack_tip(time, position, speed=None, path=None):
+    """NSCB: crack-tip position [mm] and, when given, crack speed [m/s] against time [us]."""
+    t = np.asarray(time, dtype=np.float64) * 1e6
+    rows = 2 if speed is not None else 1
+    fig, axes = _figure((5.5, 2.6 * rows + 0.6), rows, sharex=True, squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(t, np.asarray(position, dtype=np.float64) * 1e3, color="black")
+    ax.set_ylabel("crack-tip position [mm]")
+    ax.grid(alpha=0.3)
+    if speed is not None:
+        ax = axes[1, 0]
+        ax.plot(t, np.asarray(speed, dtype=np.float64), color="tab:red")
+        ax.set_ylabel("crack speed [m/s]")
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [\u00b5s]")
+    return _finish(fig, path)
+
+
+def loading_force(time, head_force=None, support_force=None, path=None, labels=("loading head", "supports")):
+    """Force [kN] against time [us]: the loading head (or platen) and the supports."""
+    t = np.asarray(time, dtype=np.float64) * 1e6
+    fig, ax = _figure((5.5, 4.0))
+    for force, label, style in ((head_force, labels[0], "-"), (support_force, labels[1], "--")):
+        if force is not None:
+            ax.plot(t, np.asarray(force, dtype=np.float64) / 1e3, style, label=label)
+    ax.set_xlabel("time [\u00b5s]")
+    ax.set_ylabel("force [kN]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return _finish(fig, path)
+
+
+ENERGY_COLUMNS = ("kinetic_energy", "strain_energy", "contact_energy", "viscous_dissipation", "external_work")
+
+
+def energies(history: dict, path=None):
+    """Energy terms [J] against time [us], the columns of ENERGY_COLUMNS that the history has."""
+    t = np.asarray(history["time"], dtype=np.float64) * 1e6
+    fig, ax = _figure((5.5, 4.0))
+    for name in ENERGY_COLUMNS:
+        if name in history:
+            ax.plot(t, history[name], label=name.replace("_", " "))
+    ax.set_xlabel("time [\u00b5s]")
+    ax.set_ylabel("energy [J]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return _finish(fig, path)
+
+
+def plots_for_run(run_dir: Path, out_dir: Path) -> list[Path]:
+    """Every plot the run's history.csv allows, as PNGs in out_dir; returns their paths."""
+    run_dir, out_dir = Path(run_dir), Path(out_dir)
+    history = load_history(run_dir)
+    if not history or len(next(iter(history.values()))) == 0:
+        return []
+    summary = load_summary(run_dir)
+    written = []
+
+    def has(*names):
+        return all(n in history for n in names)
+
+    if has("compressive_stress", "compressive_strain"):
+        scene = load_summary(run_dir / "config.json").get("scene")
+        stress_strain(history, summary, out_dir / "stress_strain.png", title=scene)
+        written.append(out_dir / "stress_strain.png")
+    if has("time", "crack_tip_position"):
+        crack_tip(history["time"], history["crack_tip_position"], history.get("crack_speed"), out_dir / "crack_tip.png")
+        written.append(out_dir / "crack_tip.png")
+    if has("time") and ("head_force" in history or "platen_force" in history):
+        if "head_force" in history:
+            head, labels = history["head_force"], ("loading head", "supports")
+        else:
+            head, labels = history["platen_force"], ("top platen", "bottom platen")
+        loading_force(history["time"], head, history.get("support_force"), out_dir / "loading_force.png", labels)
+        written.append(out_dir / "loading_force.png")
+    if has("time") and any(n in history for n in ENERGY_COLUMNS):
+        energies(history, out_dir / "energies.png")
+        written.append(out_dir / "energies.png")
+    return written

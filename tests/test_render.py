@@ -1,0 +1,295 @@
+"""Rendering and plotting (gpdwarp.render): frames read back, images, red damage area, memory, plots, CLI."""
+
+from __future__ import annotations
+
+import re
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from gpdwarp.recorders import FrameRecorder, read_history
+from gpdwarp.render import frames as F
+from gpdwarp.render import plots as P
+
+FIELDS_VECTOR = {"displacement": 3, "velocity": 3, "stress": 9, "principal_stress": 3}
+FIELDS_SCALAR = ("particle_id", "von_mises", "damage", "damage_mode", "damage_time", "sigma_c")
+SMALL = (200, 200)  # images in these tests; big enough for ~15 px particles, small enough to be quick
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """ucs-elastic at dx = 5 mm to 1e-4 strain: 480 particles, 11 frames, a few seconds on a CPU."""
+    from gpdwarp.runner import Run
+    from gpdwarp.scene import get_scene
+
+    out = tmp_path_factory.mktemp("render") / "run"
+    scene = get_scene("ucs-elastic")({"dx": 0.005, "strain_end": 1.0e-4})
+    Run(scene, out, device="cpu", quiet=True).execute()
+    return out
+
+
+# ---------------------------------------------------------------------------------- (a) frames on disk
+
+
+def test_frames_read_back_with_meshio_and_pyvista(tiny_run):
+    import meshio
+    import pyvista
+
+    frames = F.list_frames(tiny_run)
+    assert len(frames) >= 3
+    n = None
+    ref0 = None
+    for frame in frames:
+        m = meshio.read(frame.path)
+        n = n or len(m.points)
+        assert m.points.shape == (n, 3)
+        assert m.cells[0].type == "vertex" and m.cells[0].data.shape == (n, 1)
+        for name, comps in FIELDS_VECTOR.items():
+            assert m.point_data[name].shape == (n, comps), name
+        for name in FIELDS_SCALAR:
+            assert m.point_data[name].shape in ((n,), (n, 1)), name
+        # every frame holds the same particles: point - displacement is the reference lattice;
+        # displacements are ~1e-6 m stored as float32 (relative 6e-8), so 1e-9 m is generous
+        ref = m.points - m.point_data["displacement"]
+        ref0 = ref if ref0 is None else ref0
+        np.testing.assert_allclose(ref, ref0, rtol=0, atol=1e-9)
+        # principal stresses are the eigenvalues of the stress tensor, descending (float32 data: 1e-4 of the
+        # largest stress magnitude covers the rounding of both arrays)
+        sigma = m.point_data["stress"].reshape(n, 3, 3).astype(np.float64)
+        eig = np.linalg.eigvalsh(sigma)[:, ::-1]
+        scale = max(1.0, float(np.abs(sigma).max()))
+        np.testing.assert_allclose(m.point_data["principal_stress"], eig, rtol=0, atol=1e-4 * scale)
+        assert np.all(np.diff(m.point_data["principal_stress"], axis=1) <= 1e-4 * scale)
+        assert np.all(m.point_data["von_mises"] >= 0)
+        # ucs-elastic has no damage: all intact, damage_time -1
+        assert set(np.unique(m.point_data["damage_mode"])) == {0}
+        assert np.all(m.point_data["damage"] == 0) and np.all(m.point_data["damage_time"] == -1)
+
+        # pyvista reads the same file to the same arrays
+        g = pyvista.read(frame.path)
+        assert g.n_points == n
+        for name in (*FIELDS_VECTOR, *FIELDS_SCALAR):
+            np.testing.assert_array_equal(np.asarray(g.point_data[name]).reshape(m.point_data[name].shape),
+                                          m.point_data[name], err_msg=name)
+
+    times = np.array([f.time for f in frames])
+    assert times[0] == 0.0 and np.all(np.diff(times) > 0), "frames.pvd timesteps must increase"
+    assert len({f.path.name for f in frames}) == len(frames), "each frame listed once"
+    # pyvista's own .pvd reader sees the same times
+    reader = pyvista.get_reader(str(tiny_run / "frames.pvd"))
+    np.testing.assert_allclose(reader.time_values, times, rtol=1e-12, atol=0)
+    # the timestep of each frame is the history time of the step in its file name; the .pvd prints
+    # 10 significant digits (relative error <= 5e-10), history.csv is exact, hence rtol 1e-8
+    history = {int(r["step"]): r["time"] for r in read_history(tiny_run / "history.csv")}
+    for frame in frames:
+        step = int(re.fullmatch(r"frame_(\d+)", frame.stem).group(1))
+        assert step in history, f"frame {frame.stem} has no history row"
+        np.testing.assert_allclose(frame.time, history[step], rtol=1e-8, atol=1e-15)
+
+
+# ---------------------------------------------------------------------------------- (b) images
+
+
+def _non_background(img):
+    return float((img.min(axis=2) < 250).mean())
+
+
+def test_renders_are_not_blank(tiny_run):
+    frames = F.list_frames(tiny_run)
+    first = F.read_frame(frames[0].path)
+    last = F.read_frame(frames[-1].path)
+    with F.make_renderer(tiny_run, frames, window_size=SMALL) as r:
+        # baseline: the same frame moved 1 m off the fixed camera, so only the label and scalar bar remain
+        away = first.copy()
+        away.points = away.points + np.array([1.0, 1.0, 0.0])
+        for view in F.VIEWS:
+            empty = r.render(away, view, 0.0)
+            img = r.render(last, view, frames[-1].time)
+            assert img.shape == (SMALL[1], SMALL[0], 3) and img.dtype == np.uint8
+            # the label and the bar alone give a pixel std of ~30 grey levels (measured: 32 at 240 px);
+            # the specimen (~40 % of the view, particle colours and shading against white) adds far more
+            # (measured 80-95), so "+20 grey levels above the label-only image" separates the two with margin
+            assert img.std() > empty.std() + 20.0, view
+            # the specimen covers 40-46 % of the window in these views (camera margin 1.22); the label
+            # and bar alone cover ~5 %, so 20 % can only be met when particles are drawn
+            assert _non_background(img) > 0.20 > _non_background(empty), view
+
+
+# ---------------------------------------------------------------------------------- (c) red area grows
+
+
+def _synthetic_run(path, dx=0.005):
+    """Three frames of a 10 x 12 x 4 lattice written by FrameRecorder: no damage, a short crack, long cracks."""
+    nx, ny, nz = 10, 12, 4
+    ijk = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1).reshape(-1, 3)
+    ref = (ijk + 0.5) * dx
+    n = len(ref)
+    model = SimpleNamespace(particle_count=n, reference_positions_host=ref, sigma_c_host=np.full(n, 5.0e6))
+    stress = np.zeros((n, 3, 3))
+    stress[:, 1, 1] = -np.linspace(0.0, 60e6, n)  # spread over the whole colour map: no colour may pass as red
+    i, j, k = ijk.T
+    early = (i == 4) & (j >= 5) & (j <= 6)  # short crack through the thickness
+    late_through = i == 4  # the crack has run the full height
+    late_inside = (i == 7) & (k >= 1) & (k <= 2)  # a second crack inside only (the mid-plane layers)
+    modes = [np.zeros(n, np.int32), np.where(early, 1, 0), np.where(late_through, 1, np.where(late_inside, 2, 0))]
+    rec = FrameRecorder(path)
+    for step, mode in enumerate(modes):
+        host = {
+            "particle_stress": stress,
+            "particle_displacement": np.zeros((n, 3)),
+            "particle_velocity": np.zeros((n, 3)),
+            "particle_damage": mode.astype(np.int32),
+            "particle_damage_time": np.where(mode != 0, 1e-6 * step, -1.0),
+        }
+        rec.write(model, host, time=1e-5 * step, step=step)
+    # visible damaged particles: front view sees the k = 3 layer, the cut (k = 1, 2) sees the k = 2 layer
+    return {"front": (0, 2, 12), "cut": (0, 2, 24)}
+
+
+def test_red_area_grows_with_damage(tmp_path):
+    visible = _synthetic_run(tmp_path)
+    frames = F.list_frames(tmp_path)
+    meshes = [F.read_frame(f.path) for f in frames]
+    assert F.run_dx(tmp_path, meshes[0]) == pytest.approx(0.005, rel=1e-6)  # no config.json: estimated
+    red = {}
+    with F.make_renderer(tmp_path, frames, window_size=(320, 320)) as r:
+        for view in ("front", "cut"):
+            red[view] = [int(F.red_pixel_mask(r.render(m, view, f.time)).sum()) for m, f in zip(meshes, frames)]
+    with F.make_renderer(tmp_path, frames, window_size=(320, 320), color="grey") as r:
+        red["grey front"] = [int(F.red_pixel_mask(r.render(meshes[2], "front", 0.0)).sum())]
+
+    for view in ("front", "cut"):
+        none, early, late = red[view]
+        # intact particles (viridis over the full stress range), label and bar are never counted as red
+        assert none == 0, view
+        assert late > early > 0, view
+        # particles do not overlap (drawn at 0.95 dx) and share one projection scale, so red area is
+        # proportional to the visible damaged particles; 20 % allows for edge pixels of the shaded spheres
+        expected = visible[view][2] / visible[view][1]
+        assert late / early == pytest.approx(expected, rel=0.2), (view, red[view])
+    # the crack inside the specimen shows in the cut but not in the opaque front view ...
+    assert red["cut"][2] > 1.6 * red["front"][2]
+    # ... and through the translucent grey rock of the grey mode
+    assert red["grey front"][0] > 1.3 * red["front"][2]
+
+
+# ---------------------------------------------------------------------------------- memory
+
+
+def test_memory_stays_flat_over_60_renders(tiny_run):
+    from gpdwarp.render.memcheck import measure
+
+    result = measure(tiny_run, renders=60, window_size=SMALL, warmup=10)
+    # measured growth here: ~0.1 MiB over 110 renders. A Plotter left open per render costs ~18 MiB each
+    # (400 px) and actors piling up in one Plotter ~0.2 MiB each (900 particles), i.e. >= 10 MiB over
+    # these 50 renders; 5 MiB fails both leaks and leaves room for allocator noise
+    assert result["growth_mib"] < 5.0, result
+
+
+# ---------------------------------------------------------------------------------- CLI
+
+
+def test_cli_render_writes_frames_strip_movie_and_plots(tiny_run, tmp_path, capsys):
+    import imageio.v2 as iio2
+    import imageio.v3 as iio
+
+    from gpdwarp.cli import main
+
+    out = tmp_path / "r"
+    rc = main(["render", str(tiny_run), "--every", "5", "--size", "160x160", "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    frames = F.select_frames(F.list_frames(tiny_run), 5)
+    assert len(frames) == 3  # 11 frames: 0, 5, 10 (10 is the last)
+    for view in F.VIEWS:
+        for frame in frames:
+            img = iio.imread(F.frame_png(out, view, frame))
+            assert img.shape[:2] == (160, 160)
+    strip = iio.imread(out / "strip.png")
+    assert strip.shape[:2] == (3 * 160, 5 * 160)  # one row per view, 5 frames side by side
+    gif = iio.imread(out / "movie.gif", index=None)
+    assert gif.shape[0] == len(frames) and gif.shape[1:3] == (160, 3 * 160)  # views side by side
+    with iio2.get_reader(out / "movie.mp4") as reader:
+        assert reader.count_frames() == len(frames)
+    # ucs history: stress-strain, force and energy plots; no NSCB columns, so no crack-tip plot
+    assert (out / "stress_strain.png").is_file() and (out / "loading_force.png").is_file()
+    assert (out / "energies.png").is_file() and not (out / "crack_tip.png").exists()
+
+
+def test_cli_bad_input_names_the_missing_thing(tmp_path, capsys):
+    from gpdwarp.cli import main
+
+    missing = tmp_path / "no-such-run"
+    assert main(["render", str(missing)]) == 2
+    assert str(missing) in capsys.readouterr().err
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["render", str(empty)]) == 2
+    assert "frames.pvd" in capsys.readouterr().err
+    assert main(["render", str(empty), "--plots"]) == 2
+    assert "history.csv" in capsys.readouterr().err
+    assert main(["render", str(empty), "--views", "front,side"]) == 2
+    assert "side" in capsys.readouterr().err
+
+
+def test_progress_bar_only_on_a_terminal(monkeypatch):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False, raising=False)
+    assert F._progress([], 0, "render").disable
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert not F._progress([], 0, "render").disable
+
+
+# ---------------------------------------------------------------------------------- plots
+
+
+def test_stress_strain_marks_points_from_summary():
+    strain = np.linspace(0.0, 4e-3, 401)
+    stress = 30e9 * strain * np.exp(-((strain / 3e-3) ** 4))
+    history = {"compressive_strain": strain, "compressive_stress": stress}
+    ipk = int(np.argmax(stress))
+    summary = {"crack_initiation_stress": 0.5 * stress[ipk], "peak_stress": stress[ipk], "peak_strain": strain[ipk],
+               "coalescence_stress": 0.8 * stress[ipk], "coalescence_strain": 3.4e-3}
+    fig = P.stress_strain(history, summary)
+    marks = {ln.get_color(): (ln.get_xdata()[0], ln.get_ydata()[0]) for ln in fig.axes[0].lines[1:]}
+    assert set(marks) == {"red", "green", "blue"}  # the paper's colours
+    # axes in % and MPa; crack initiation placed on the rising branch where the curve reaches its stress
+    # (linear interpolation on a 1e-5 strain grid: 1e-3 % is one grid step)
+    assert marks["green"] == pytest.approx((strain[ipk] * 100, stress[ipk] / 1e6))
+    assert marks["blue"] == pytest.approx((0.34, 0.8 * stress[ipk] / 1e6))
+    e_init = strain[np.argmax(stress >= 0.5 * stress[ipk])] * 100
+    assert marks["red"][0] == pytest.approx(e_init, abs=1e-3) and marks["red"][0] < marks["green"][0]
+    # keys absent or null: the curve only
+    for partial in ({}, {"peak_stress": None, "peak_strain": None, "crack_initiation_stress": None}):
+        assert len(P.stress_strain(history, partial).axes[0].lines) == 1
+
+
+def test_power_law_fit_and_paper_points(tmp_path):
+    rates = np.array([1.0, 10.0, 100.0, 1000.0])
+    a, n = P.fit_power_law(rates, 0.9 * rates**0.12)
+    assert (a, n) == (pytest.approx(0.9, rel=1e-12), pytest.approx(0.12, rel=1e-12))  # exact data: exact fit
+    assert P.PAPER_STRAIN_RATES[0] == pytest.approx(1.0) and P.PAPER_STRAIN_RATES[-1] == pytest.approx(40 / 0.06)
+    assert len(P.PAPER_SPEEDS) == len(P.PAPER_DIF) == 9
+    fig, coeffs = P.dif_vs_strain_rate(path=tmp_path / "dif.png")
+    assert (tmp_path / "dif.png").is_file()
+    # the paper's DIF rises with rate; a rising power law with DIF ~ 1 near 1/s fits it
+    assert coeffs[1] > 0 and 0.8 < coeffs[0] < 1.2
+    fig, own = P.dif_vs_strain_rate(rates, 0.9 * rates**0.12)
+    assert own == (pytest.approx(0.9), pytest.approx(0.12))  # the fit is to the points given
+
+
+def test_fragment_and_nscb_plots(tmp_path):
+    fig = P.fragment_counts(["0.06 m/s", "2 m/s", "40 m/s"], [3, 12, 57])
+    assert [p.get_height() for p in fig.axes[0].patches] == [3, 12, 57]
+    with pytest.raises(ValueError):
+        P.fragment_counts(["a"], [1, 2])
+    # an NSCB-like history.csv: crack columns present -> crack-tip and force plots; no stress-strain
+    t = np.linspace(0.0, 100e-6, 50)
+    cols = {"time": t, "step": np.arange(50.0), "crack_tip_position": np.clip(t - 2e-5, 0, None) * 1e3,
+            "crack_speed": np.where(t > 2e-5, 1e3, 0.0), "head_force": 1e4 * t / t[-1],
+            "support_force": 9e3 * t / t[-1]}
+    lines = [",".join(cols)] + [",".join(repr(float(cols[c][i])) for c in cols) for i in range(50)]
+    (tmp_path / "history.csv").write_text("\n".join(lines) + "\n")
+    written = {p.name for p in P.plots_for_run(tmp_path, tmp_path / "plots")}
+    assert written == {"crack_tip.png", "loading_force.png"}
+    assert P.crack_tip(t, cols["crack_tip_position"]).axes[0].get_ylabel() == "crack-tip position [mm]"
