@@ -38,6 +38,13 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--out", type=Path, default=None, help="study directory (default runs/study-NAME); complete runs are reused")
     st.add_argument("--workers", type=int, default=2, help="parallel runs (processes), default 2")
     st.add_argument("--device", default="cpu")
+    bn = sub.add_parser("bench", help="kernel micro-benchmarks of the step on the UCS specimen")
+    bn.add_argument("--device", default="cpu")
+    bn.add_argument("--size", action="append", default=None, choices=["7.5k", "60k", "480k"],
+                    help="particle count (repeatable; default all three)")
+    bn.add_argument("--threads", type=int, default=None, help="CPU threads for the pair kernels (default: all cores)")
+    bn.add_argument("--repeat", type=int, default=None, help="timed calls per kernel")
+    bn.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
     from gpdwarp.render.cli import add_commands
 
     add_commands(sub)
@@ -89,6 +96,21 @@ def cmd_study(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    import json
+
+    from gpdwarp.bench import format_report, run_bench
+
+    device = _device(args.device)
+    if args.threads is not None and args.threads < 1:
+        raise ParameterError(f"--threads = {args.threads} is not accepted: a positive integer is")
+    report = run_bench(device, tuple(args.size or ("7.5k", "60k", "480k")), args.threads, args.repeat)
+    print(format_report(report))
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2))
+    return 0
+
+
 def cmd_list(args) -> int:
     import gpdwarp.scenarios  # noqa: F401
     from gpdwarp.scene import SCENES
@@ -106,7 +128,7 @@ def main(argv=None) -> int:
     try:
         from gpdwarp.render.cli import run_render
 
-        return {"run": cmd_run, "list": cmd_list, "study": cmd_study, "render": run_render}[args.command](args)
+        return {"run": cmd_run, "list": cmd_list, "study": cmd_study, "bench": cmd_bench, "render": run_render}[args.command](args)
     except ParameterError as exc:
         print(f"gpdwarp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

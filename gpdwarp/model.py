@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
+from gpdwarp.geometry import sever_pairs
 from gpdwarp.kernels import correction as correction_kernels
 from gpdwarp.kernels import neighbours as neighbour_kernels
 from gpdwarp.kernels.sph import SMOOTHING_LENGTH_RATIO, SUPPORT_FACTOR
@@ -49,6 +50,29 @@ class Plane:
         return 1.0 if tr <= 0.0 or time >= tr else time / tr
 
 
+@dataclass
+class Cylinder:
+    """A rigid circular cylinder (support pin, roller, loading head) of infinite length.
+
+    point [m] on its axis at t = 0, unit axis direction, radius [m], velocity [m/s] (it translates
+    and does not rotate), speed ramp time [s] as for Plane, Coulomb friction coefficient (0:
+    frictionless). Contact: kernels/contact.py apply_cylinder_contact.
+    """
+
+    name: str
+    point: tuple
+    axis: tuple
+    radius: float
+    velocity: tuple = (0.0, 0.0, 0.0)
+    ramp_time: float = 0.0
+    friction: float = 0.0
+
+    # the same speed ramp as a plane's
+    travel = Plane.travel
+    position = Plane.position
+    speed_factor = Plane.speed_factor
+
+
 class ModelBuilder:
     """Collects particles (on a lattice of spacing dx) and rigid planes, then finalises a Model."""
 
@@ -57,6 +81,9 @@ class ModelBuilder:
         self.dx = float(dx)
         self._positions: list[np.ndarray] = []
         self.planes: list[Plane] = []
+        self.cylinders: list[Cylinder] = []
+        # geometry.Slit: planar cuts (notches) whose crossing pairs are left out of the neighbour lists
+        self.slits: list = []
 
     def add_particles(self, positions: np.ndarray) -> None:
         """Reference positions [m], shape [n, 3], each particle standing for a dx^3 cell."""
@@ -67,6 +94,16 @@ class ModelBuilder:
         plane.normal = tuple(n / np.linalg.norm(n))
         self.planes.append(plane)
         return plane
+
+    def add_cylinder(self, cylinder: Cylinder) -> Cylinder:
+        a = np.asarray(cylinder.axis, float)
+        cylinder.axis = tuple(a / np.linalg.norm(a))
+        self.cylinders.append(cylinder)
+        return cylinder
+
+    def add_slit(self, slit) -> None:
+        """A geometry.Slit: reference pairs crossing it do not interact (a notch narrower than the kernel support)."""
+        self.slits.append(slit)
 
     @property
     def particle_count(self) -> int:
@@ -82,7 +119,8 @@ class ModelBuilder:
         positions = np.concatenate(self._positions) if self._positions else np.zeros((0, 3))
         if len(positions) == 0:
             raise ValueError("the model has no particles")
-        return Model(self.material, self.dx, positions, self.planes, device, sigma_c, breakable)
+        return Model(self.material, self.dx, positions, self.planes, device, sigma_c, breakable,
+                     cylinders=self.cylinders, slits=self.slits)
 
 
 class Model:
@@ -96,9 +134,10 @@ class Model:
         particle_breakable: 1 where the damage law applies, 0 for particles that never fail.
         neighbour_offsets, neighbour_indices: CSR lists of pairs closer than 2h.
         pair_gradient: V_j grad_i W(X_i - X_j) [1/m] per pair, vec3.
+        pair_hourglass_weight: V_i V_j W(|X_ij|) / |X_ij|^2 [m] per pair.
     """
 
-    def __init__(self, material, dx, positions, planes, device, sigma_c, breakable=None):
+    def __init__(self, material, dx, positions, planes, device, sigma_c, breakable=None, cylinders=(), slits=()):
         self.device = wp.get_device(device)
         self.material = material
         self.dx = float(dx)
@@ -129,8 +168,14 @@ class Model:
         self.neighbour_offsets, self.neighbour_indices = neighbour_kernels.build_neighbour_list(
             self.particle_reference_position, self.support_radius, device=d
         )
+        if slits:
+            offsets, indices = sever_pairs(self.neighbour_offsets.numpy(), self.neighbour_indices.numpy(),
+                                           self.reference_positions_host, slits)
+            self.neighbour_offsets = wp.array(offsets, dtype=wp.int32, device=d)
+            self.neighbour_indices = wp.array(indices if len(indices) else np.zeros(1, np.int32), dtype=wp.int32, device=d)
         self.pair_count = int(self.neighbour_offsets.numpy()[-1])
         self.pair_gradient = wp.zeros(max(self.pair_count, 1), dtype=wp.vec3, device=d)
+        self.pair_hourglass_weight = wp.zeros(max(self.pair_count, 1), dtype=float, device=d)
         correction_kernels.launch_pair_gradients(self)
 
         self.planes = list(planes)
@@ -144,11 +189,28 @@ class Model:
         self.contact_distance = CONTACT_DISTANCE_RATIO * self.dx
         self.contact_stiffness = CONTACT_PENALTY_FACTOR * material.youngs_modulus * self.dx
 
+        self.cylinders = list(cylinders)
+        self.cylinder_count = len(self.cylinders)
+        rows = self.cylinders or [Cylinder("none", (0, 0, 0), (0, 0, 1), 0.0)]
+        self.cylinder_point = wp.array(np.array([c.point for c in rows], np.float32), dtype=wp.vec3, device=d)
+        self.cylinder_axis = wp.array(np.array([c.axis for c in rows], np.float32), dtype=wp.vec3, device=d)
+        self.cylinder_radius = wp.array(np.array([c.radius for c in rows], np.float32), dtype=float, device=d)
+        self.cylinder_velocity = wp.array(np.array([c.velocity for c in rows], np.float32), dtype=wp.vec3, device=d)
+        self.cylinder_ramp_time = wp.array(np.array([c.ramp_time for c in rows], np.float32), dtype=float, device=d)
+        self.cylinder_friction = wp.array(np.array([c.friction for c in rows], np.float32), dtype=float, device=d)
+        self.cylinder_stiffness = PLANE_PENALTY_FACTOR * material.youngs_modulus * self.dx
+
     def plane_index(self, name: str) -> int:
         for k, p in enumerate(self.planes):
             if p.name == name:
                 return k
         raise KeyError(f"no plane named {name!r}; planes: {[p.name for p in self.planes]}")
+
+    def cylinder_index(self, name: str) -> int:
+        for k, c in enumerate(self.cylinders):
+            if c.name == name:
+                return k
+        raise KeyError(f"no cylinder named {name!r}; cylinders: {[c.name for c in self.cylinders]}")
 
     @property
     def neighbours_per_particle(self) -> float:
@@ -156,4 +218,4 @@ class Model:
 
     def state(self) -> State:
         """A fresh State at rest in the reference configuration."""
-        return State(self.particle_count, self.plane_count, self.device)
+        return State(self.particle_count, self.plane_count, self.device, cylinder_count=self.cylinder_count)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from types import SimpleNamespace
 
 import numpy as np
@@ -9,6 +10,7 @@ import warp as wp
 
 from gpdwarp.kernels import contact as contact_kernels
 from gpdwarp.kernels import correction as correction_kernels
+from gpdwarp.kernels import damage as damage_kernels
 from gpdwarp.kernels import forces as force_kernels
 from gpdwarp.kernels import integrate as integrate_kernels
 from gpdwarp.kernels import stress as stress_kernels
@@ -32,6 +34,16 @@ VISCOSITY_ALPHA = 0.2
 VISCOSITY_BETA = 0.0
 
 
+def default_threads() -> int:
+    env = os.environ.get("GPDWARP_THREADS")
+    if env:
+        return max(1, int(env))
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return max(1, os.cpu_count() or 1)
+
+
 class GPDSolver:
     """Total-Lagrangian GPD with corrected kernel gradients and optional elastic-brittle damage.
 
@@ -44,6 +56,9 @@ class GPDSolver:
         release_time: time [s] over which a failed particle's traction falls to zero (kernels/damage.py);
             default dx / c_R, 0 for the instantaneous release of the paper's literal law.
         hourglass_alpha, viscosity_alpha, viscosity_beta: numerical stabilisation (see constants).
+        threads: host threads for the pair kernels on the CPU (kernels/launch.py); default the
+            GPDWARP_THREADS environment variable, else the number of cores available. Results
+            are bit-identical for any value.
     """
 
     def __init__(
@@ -55,6 +70,7 @@ class GPDSolver:
         hourglass_alpha: float = HOURGLASS_ALPHA,
         viscosity_alpha: float = VISCOSITY_ALPHA,
         viscosity_beta: float = VISCOSITY_BETA,
+        threads: int | None = None,
     ):
         self.model = model
         self.damage_enabled = bool(damage)
@@ -65,11 +81,16 @@ class GPDSolver:
         self.hourglass_alpha = float(hourglass_alpha)
         self.viscosity_alpha = float(viscosity_alpha)
         self.viscosity_beta = float(viscosity_beta)
+        self.threads = default_threads() if threads is None else max(1, int(threads))
         n, d = model.particle_count, model.device
         self.particle_correction = wp.zeros(n, dtype=wp.mat33, device=d)
         self.particle_dirty = wp.ones(n, dtype=wp.int32, device=d)
         self.particle_pk1_corrected = wp.zeros(n, dtype=wp.mat33, device=d)
         self.particle_viscous_power = wp.zeros(n, dtype=float, device=d)
+        # interaction factor f per particle: at the step's time (read by the pair sums) and
+        # after this step's failures (read by the force kernel); ones while damage is off
+        self.particle_interaction = wp.ones(n, dtype=float, device=d)
+        self.particle_interaction_out = wp.ones(n, dtype=float, device=d)
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
         self.contact_active = False
         if self.contact_enabled:
@@ -87,13 +108,16 @@ class GPDSolver:
     def update_forces(self, state: State) -> None:
         """Stress and forces at the state's displacement, without advancing time."""
         m = self.model
-        correction_kernels.launch_correction(m, self, state, state.time)
+        if self.damage_enabled:
+            damage_kernels.launch_interaction_factor(m, self, state, state.time)
+        correction_kernels.launch_correction(m, self)
         # the stress kernel reads the damage of every neighbour: it must not read the arrays it writes
         before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
                                  particle_damage_time=wp.clone(state.particle_damage_time))
         stress_kernels.launch_stress(m, self, before, state, state.time, 0.0)
-        force_kernels.launch_forces(m, self, state, state.particle_force, state.time)
+        force_kernels.launch_forces(m, self, state, state.particle_force)
         contact_kernels.launch_plane_contact(m, state, state.time, 0.0)
+        contact_kernels.launch_cylinder_contact(m, state, state.time, 0.0)
         self._update_contact_activity(state)
         if self.contact_active:
             contact_kernels.launch_particle_contact(m, self, state)
@@ -110,11 +134,14 @@ class GPDSolver:
             self.update_forces(state_in)
         t_new = state_in.time + dt
         integrate_kernels.launch_kick_drift(m, state_in, state_out, dt)
-        correction_kernels.launch_correction(m, self, state_in, t_new)
+        if self.damage_enabled:
+            damage_kernels.launch_interaction_factor(m, self, state_in, t_new)
+        correction_kernels.launch_correction(m, self)
         stress_kernels.launch_stress(m, self, state_in, state_out, t_new, dt)
-        force_kernels.launch_forces(m, self, state_out, state_out.particle_force, t_new)
+        force_kernels.launch_forces(m, self, state_out, state_out.particle_force)
         wp.copy(state_out.particle_external_work, state_in.particle_external_work)
         contact_kernels.launch_plane_contact(m, state_out, t_new, dt)
+        contact_kernels.launch_cylinder_contact(m, state_out, t_new, dt)
         if self.contact_enabled and not self.contact_active and (state_in.step + 1) % CONTACT_CHECK_INTERVAL == 0:
             self.contact_active = int(self.damage_counter.numpy()[0]) > 0
         if self.contact_active:

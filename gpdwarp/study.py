@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from pathlib import Path
@@ -71,6 +72,9 @@ def run_cases(cases: list[dict], out: Path, workers: int, device: str, progress=
         else:
             todo.append(k)
     if todo:
+        # parallel runs share the cores: one kernel thread each unless the user said otherwise
+        if workers > 1:
+            os.environ.setdefault("GPDWARP_THREADS", "1")
         with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=get_context("spawn")) as pool:
             futures = {pool.submit(_run_case, cases[k], str(out / case_name(cases[k])), device): k for k in todo}
             for fut in as_completed(futures):

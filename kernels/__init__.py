@@ -3,4 +3,6 @@
 Import as `gpdwarp.kernels.<topic>`.
 """
 
-KERNEL_MODULES = ("sph", "neighbours", "material", "correction", "stress", "damage", "forces", "contact", "integrate")
+KERNEL_MODULES = (
+    "sph", "neighbours", "material", "correction", "stress", "damage", "forces", "contact", "integrate", "floor"
+)

@@ -184,3 +184,105 @@ def launch_particle_contact(model, solver, state):
         outputs=[state.particle_force],
         device=d,
     )
+
+
+# Rigid cylinders (support pins, rollers, loading heads) -----------------------------------
+#
+# Cylinder k has its axis through c_k(t) = c0_k + v_k s_k(t) (the plane's speed ramp) along the
+# unit vector a_k, radius R_k, and does not rotate. A particle of radius r at x, at distance
+# d = |(x - c) - ((x - c) . a) a| from the axis, overlaps it by g = r + R - d and is pushed
+# radially outwards, f_n = k g n, with k = PLANE_PENALTY_FACTOR E dx as for planes.
+#
+# Friction (mu_k > 0): regularised Coulomb, opposing the particle's sliding velocity v_t
+# relative to the cylinder surface (v_rel = v - v_k ds/dt minus its normal part):
+#     f_t = -min(mu f_n, m |v_t| / dt) v_t / |v_t|
+# The cap m |v_t| / dt is the force that stops the sliding within one step: below the Coulomb
+# limit the contact sticks instead of chattering about v_t = 0, which an explicit scheme would
+# do with a plain sign(v_t) law. At dt = 0 (forces without a step) the friction force is zero.
+
+
+@wp.kernel
+def apply_cylinder_contact(
+    reference_position: wp.array[wp.vec3],
+    displacement: wp.array[wp.vec3],
+    velocity: wp.array[wp.vec3],
+    particle_mass: wp.array[float],
+    cylinder_point: wp.array[wp.vec3],
+    cylinder_axis: wp.array[wp.vec3],
+    cylinder_radius: wp.array[float],
+    cylinder_velocity: wp.array[wp.vec3],
+    cylinder_ramp_time: wp.array[float],
+    cylinder_friction: wp.array[float],
+    particle_radius: float,
+    stiffness: float,
+    time: float,
+    dt: float,
+    # outputs
+    force: wp.array[wp.vec3],
+    cylinder_force: wp.array2d[wp.vec3],
+    external_work: wp.array[float],
+):
+    """Adds cylinder contact forces to force[i]; cylinder_force[i, k] is the force [N] of cylinder k on i.
+
+    external_work[i] accumulates the work of the moving cylinders on particle i over the step
+    that ends at `time` (cylinder speed taken at mid-step).
+    """
+    i = wp.tid()
+    X = reference_position[i]
+    u = displacement[i]
+    f = force[i]
+    work = float(0.0)
+    t_mid = time - 0.5 * dt
+    for k in range(cylinder_point.shape[0]):
+        a = cylinder_axis[k]
+        v_k = cylinder_velocity[k]
+        # small terms first (u, travel) so that float32 keeps the overlap to ~1e-10 m (see planes)
+        r = (X - cylinder_point[k]) + (u - ramped_travel(time, cylinder_ramp_time[k]) * v_k)
+        r_perp = r - wp.dot(r, a) * a
+        d = wp.length(r_perp)
+        overlap = particle_radius + cylinder_radius[k] - d
+        fk = wp.vec3(0.0)
+        if overlap > 0.0 and d > 0.0:
+            n = r_perp / d
+            fn = stiffness * overlap
+            fk = fn * n
+            surface_velocity = v_k * ramped_speed(time, cylinder_ramp_time[k])
+            v_rel = velocity[i] - surface_velocity
+            v_t = v_rel - wp.dot(v_rel, n) * n
+            slip = wp.length(v_t)
+            mu = cylinder_friction[k]
+            if mu > 0.0 and dt > 0.0 and slip > 0.0:
+                ft = wp.min(mu * fn, particle_mass[i] * slip / dt)
+                fk -= (ft / slip) * v_t
+            work += wp.dot(fk, v_k) * ramped_speed(t_mid, cylinder_ramp_time[k]) * dt
+        f += fk
+        cylinder_force[i, k] = fk
+    force[i] = f
+    external_work[i] = external_work[i] + work
+
+
+def launch_cylinder_contact(model, state, time, dt):
+    if model.cylinder_count == 0:
+        return
+    wp.launch(
+        apply_cylinder_contact,
+        dim=model.particle_count,
+        inputs=[
+            model.particle_reference_position,
+            state.particle_displacement,
+            state.particle_velocity,
+            model.particle_mass,
+            model.cylinder_point,
+            model.cylinder_axis,
+            model.cylinder_radius,
+            model.cylinder_velocity,
+            model.cylinder_ramp_time,
+            model.cylinder_friction,
+            model.particle_radius,
+            model.cylinder_stiffness,
+            float(time),
+            float(dt),
+        ],
+        outputs=[state.particle_force, state.cylinder_force, state.particle_external_work],
+        device=model.device,
+    )

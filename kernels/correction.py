@@ -14,8 +14,7 @@ damage gives a bounded L instead of a singular one.
 
 import warp as wp
 
-from gpdwarp.kernels.damage import interaction_factor
-from gpdwarp.kernels.sph import kernel_gradient
+from gpdwarp.kernels.sph import kernel_gradient, wendland_c2
 
 wp.set_module_options({"enable_backward": False})
 
@@ -31,13 +30,18 @@ def compute_pair_gradients(
     smoothing_length: float,
     # outputs
     pair_gradient: wp.array[wp.vec3],
+    pair_hourglass_weight: wp.array[float],
 ):
-    """pair_gradient[k] = V_j grad_i W(X_i - X_j) [1/m] for the k-th pair (i, j)."""
+    """For the k-th pair (i, j): pair_gradient = V_j grad_i W(X_i - X_j) [1/m] and the
+    hourglass weight V_i V_j W(|X_ij|) / |X_ij|^2 [m] of kernels/forces.py."""
     i = wp.tid()
     xi = reference_position[i]
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
-        pair_gradient[k] = particle_volume[j] * kernel_gradient(xi - reference_position[j], smoothing_length)
+        X_ij = xi - reference_position[j]
+        pair_gradient[k] = particle_volume[j] * kernel_gradient(X_ij, smoothing_length)
+        R2 = wp.dot(X_ij, X_ij)
+        pair_hourglass_weight[k] = particle_volume[i] * particle_volume[j] * wendland_c2(wp.sqrt(R2), smoothing_length) / R2
 
 
 @wp.func
@@ -61,10 +65,7 @@ def compute_correction(
     neighbour_offsets: wp.array[wp.int32],
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
-    particle_damage: wp.array[wp.int32],
-    particle_damage_time: wp.array[float],
-    time: float,
-    release_time: float,
+    particle_interaction: wp.array[float],
     eigenvalue_floor: float,
     # outputs
     particle_dirty: wp.array[wp.int32],
@@ -75,7 +76,7 @@ def compute_correction(
     if particle_dirty[i] == 0:
         return
     particle_dirty[i] = 0
-    if interaction_factor(particle_damage[i], particle_damage_time[i], time, release_time) <= 0.0:
+    if particle_interaction[i] <= 0.0:
         particle_correction[i] = wp.identity(n=3, dtype=float)
         return
     xi = reference_position[i]
@@ -83,7 +84,7 @@ def compute_correction(
     m = wp.mat33d(0.0)
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
-        if interaction_factor(particle_damage[j], particle_damage_time[j], time, release_time) > 0.0:
+        if particle_interaction[j] > 0.0:
             m += wp.mat33d(wp.outer(reference_position[j] - xi, pair_gradient[k]))
     m = (m + wp.transpose(m)) * wp.float64(0.5)
     particle_correction[i] = wp.mat33(clamped_inverse_spd(m, wp.float64(eigenvalue_floor)))
@@ -100,12 +101,12 @@ def launch_pair_gradients(model):
             model.neighbour_indices,
             model.smoothing_length,
         ],
-        outputs=[model.pair_gradient],
+        outputs=[model.pair_gradient, model.pair_hourglass_weight],
         device=model.device,
     )
 
 
-def launch_correction(model, solver, state, time):
+def launch_correction(model, solver):
     wp.launch(
         compute_correction,
         dim=model.particle_count,
@@ -114,10 +115,7 @@ def launch_correction(model, solver, state, time):
             model.neighbour_offsets,
             model.neighbour_indices,
             model.pair_gradient,
-            state.particle_damage,
-            state.particle_damage_time,
-            float(time),
-            solver.release_time,
+            solver.particle_interaction,
             CORRECTION_EIGENVALUE_FLOOR,
         ],
         outputs=[solver.particle_dirty, solver.particle_correction],

@@ -25,17 +25,18 @@ penalty scaled by f_i f_j; fully released particles meet others through contact 
 
 import warp as wp
 
-from gpdwarp.kernels.damage import interaction_factor
-from gpdwarp.kernels.sph import wendland_c2, wendland_c2_derivative
+from gpdwarp.kernels.launch import launch_split
 
 wp.set_module_options({"enable_backward": False})
 
 
 @wp.kernel
 def compute_forces(
+    particle_offset: int,
     neighbour_offsets: wp.array[wp.int32],
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
+    pair_hourglass_weight: wp.array[float],
     reference_position: wp.array[wp.vec3],
     particle_volume: wp.array[float],
     particle_mass: wp.array[float],
@@ -43,10 +44,7 @@ def compute_forces(
     velocity: wp.array[wp.vec3],
     deformation_gradient: wp.array[wp.mat33],
     pk1_corrected: wp.array[wp.mat33],
-    damage: wp.array[wp.int32],
-    damage_time: wp.array[float],
-    time: float,
-    release_time: float,
+    interaction: wp.array[float],
     smoothing_length: float,
     youngs_modulus: float,
     density: float,
@@ -58,9 +56,9 @@ def compute_forces(
     force: wp.array[wp.vec3],
     viscous_power: wp.array[float],
 ):
-    i = wp.tid()
+    i = wp.tid() + particle_offset
     f = wp.vec3(0.0)
-    f_i = interaction_factor(damage[i], damage_time[i], time, release_time)
+    f_i = interaction[i]
     if f_i <= 0.0:
         force[i] = f
         viscous_power[i] = 0.0
@@ -74,43 +72,46 @@ def compute_forces(
     Vi = particle_volume[i]
     mi = particle_mass[i]
     f_visc = wp.vec3(0.0)
+    f_stress = wp.vec3(0.0)
+    hg_scale = 0.5 * hourglass_alpha * youngs_modulus * f_i
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
-        f_j = interaction_factor(damage[j], damage_time[j], time, release_time)
+        f_j = interaction[j]
         if f_j <= 0.0:
             continue
-        f += Vi * ((Ai + pk1_corrected[j]) * pair_gradient[k])
+        g = pair_gradient[k]
+        f_stress += (Ai + pk1_corrected[j]) * g
         X_ij = Xi - reference_position[j]
         x_ij = X_ij + ui - displacement[j]
         r = wp.length(x_ij)
         if r < 1.0e-6 * h:
             continue
         e = x_ij / r
-        R2 = wp.dot(X_ij, X_ij)
-        R = wp.sqrt(R2)
         if hourglass_alpha > 0.0:
             delta = wp.dot((Fi + deformation_gradient[j]) * X_ij - 2.0 * x_ij, e)
-            w = Vi * particle_volume[j] * wendland_c2(R, h) / R2
-            f += (0.5 * hourglass_alpha * youngs_modulus * w * delta * f_i * f_j) * e
+            f += (hg_scale * pair_hourglass_weight[k] * delta * f_j) * e
         if viscosity_alpha > 0.0 or viscosity_beta > 0.0:
             vr = wp.dot(vi - velocity[j], x_ij)
             if vr < 0.0:
                 mu = h * vr / (r * r + 0.01 * h * h)
                 pi = (-viscosity_alpha * sound_speed * mu + viscosity_beta * mu * mu) / density
-                # grad_i W in the current configuration, magnitude taken at the reference distance
-                f_visc += (-mi * particle_mass[j] * pi * wendland_c2_derivative(R, h)) * e
-    force[i] = f + f_visc
+                # |grad_i W| at the reference distance is |pair_gradient| / V_j; direction current
+                dw = wp.length(g) / particle_volume[j]
+                f_visc += (mi * particle_mass[j] * pi * dw) * e
+    force[i] = Vi * f_stress + f + f_visc
     viscous_power[i] = wp.dot(f_visc, vi)
 
 
-def launch_forces(model, solver, state, force_out, time):
-    wp.launch(
+def launch_forces(model, solver, state, force_out):
+    launch_split(
         compute_forces,
-        dim=model.particle_count,
+        model,
+        solver.threads,
         inputs=[
             model.neighbour_offsets,
             model.neighbour_indices,
             model.pair_gradient,
+            model.pair_hourglass_weight,
             model.particle_reference_position,
             model.particle_volume,
             model.particle_mass,
@@ -118,10 +119,7 @@ def launch_forces(model, solver, state, force_out, time):
             state.particle_velocity,
             state.particle_deformation_gradient,
             solver.particle_pk1_corrected,
-            state.particle_damage,
-            state.particle_damage_time,
-            float(time),
-            solver.release_time,
+            solver.particle_interaction_out,
             model.smoothing_length,
             model.material.youngs_modulus,
             model.material.density,
@@ -131,5 +129,4 @@ def launch_forces(model, solver, state, force_out, time):
             solver.viscosity_beta,
         ],
         outputs=[force_out, solver.particle_viscous_power],
-        device=model.device,
     )

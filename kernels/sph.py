@@ -40,6 +40,18 @@ def wendland_c2_derivative(r: float, h: float):
 
 
 @wp.func
+def wendland_c2_value_and_derivative(r: float, h: float):
+    """(W [1/m^3], dW/dr [1/m^4]) at distance r, sharing the polynomial work."""
+    q = r / h
+    if q >= 2.0:
+        return wp.vec2(0.0, 0.0)
+    a = 1.0 - 0.5 * q
+    a3 = a * a * a
+    c = 21.0 / (16.0 * wp.pi * h * h * h)
+    return wp.vec2(c * a3 * a * (2.0 * q + 1.0), c / h * (-5.0 * q) * a3)
+
+
+@wp.func
 def kernel_gradient(x_ij: wp.vec3, h: float):
     """grad_i W(|x_i - x_j|) [1/m^4] for x_ij = x_i - x_j; zero at r = 0."""
     r = wp.length(x_ij)

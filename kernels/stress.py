@@ -15,6 +15,7 @@ the step in which that happens.
 import warp as wp
 
 from gpdwarp.kernels.damage import failure_mode, interaction_factor
+from gpdwarp.kernels.launch import launch_split
 from gpdwarp.kernels.material import (
     cauchy_stress,
     green_lagrange_strain,
@@ -26,6 +27,7 @@ wp.set_module_options({"enable_backward": False})
 
 @wp.kernel
 def compute_stress(
+    particle_offset: int,
     neighbour_offsets: wp.array[wp.int32],
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
@@ -36,6 +38,7 @@ def compute_stress(
     displacement: wp.array[wp.vec3],
     damage_in: wp.array[wp.int32],
     damage_time_in: wp.array[float],
+    interaction_in: wp.array[float],
     lame_lambda: float,
     shear_modulus: float,
     hb_m: float,
@@ -51,40 +54,46 @@ def compute_stress(
     strain_energy: wp.array[float],
     damage_out: wp.array[wp.int32],
     damage_time_out: wp.array[float],
+    interaction_out: wp.array[float],
     particle_dirty: wp.array[wp.int32],
     damage_counter: wp.array[wp.int32],
 ):
-    i = wp.tid()
+    i = wp.tid() + particle_offset
     d_in = damage_in[i]
     t_fail = damage_time_in[i]
     damage_out[i] = d_in
     damage_time_out[i] = t_fail
     start = neighbour_offsets[i]
     end = neighbour_offsets[i + 1]
-    f_i = interaction_factor(d_in, t_fail, time, release_time)
+    f_i = interaction_in[i]
     if d_in != 0 and f_i > 0.0 and interaction_factor(d_in, t_fail, time + dt, release_time) <= 0.0:
         # the release completes in the next step: its neighbours drop it from their correction then
         particle_dirty[i] = 1
         for k in range(start, end):
             particle_dirty[neighbour_indices[k]] = 1
     if f_i <= 0.0:
+        interaction_out[i] = 0.0
         deformation_gradient[i] = wp.identity(n=3, dtype=float)
         stress[i] = wp.mat33(0.0)
         pk1_corrected[i] = wp.mat33(0.0)
         strain_energy[i] = 0.0
         return
     ui = displacement[i]
-    # The pair sum and the strain are formed in float64: under a large rotation grad u has
-    # O(1) entries whose float32 round-off alone would give a spurious stress near 1e-6 E.
-    h = wp.mat33d(0.0)
-    for k in range(start, end):
-        j = neighbour_indices[k]
-        if interaction_factor(damage_in[j], damage_time_in[j], time, release_time) > 0.0:
-            h += wp.mat33d(wp.outer(displacement[j] - ui, pair_gradient[k]))
+    h = wp.mat33(0.0)
+    if damage_enabled != 0:
+        for k in range(start, end):
+            j = neighbour_indices[k]
+            if interaction_in[j] > 0.0:
+                h += wp.outer(displacement[j] - ui, pair_gradient[k])
+    else:
+        for k in range(start, end):
+            h += wp.outer(displacement[neighbour_indices[k]] - ui, pair_gradient[k])
     L = particle_correction[i]
-    grad_u_d = h * wp.mat33d(L)
-    E = wp.mat33(green_lagrange_strain(grad_u_d))
-    grad_u = wp.mat33(grad_u_d)
+    grad_u = h * L
+    # Green-Lagrange strain in float64: under a large rotation grad u has O(1) entries that
+    # cancel in E; float32 there alone leaves a spurious stress near 1e-6 E (L, formed in
+    # float64 in kernels/correction.py, matters as much)
+    E = wp.mat33(green_lagrange_strain(wp.mat33d(grad_u)))
     F = wp.identity(n=3, dtype=float) + grad_u
     S = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
     sigma = cauchy_stress(F, S)
@@ -101,15 +110,17 @@ def compute_stress(
                 particle_dirty[i] = 1
                 for k in range(start, end):
                     particle_dirty[neighbour_indices[k]] = 1
+    interaction_out[i] = f_i
     stress[i] = f_i * sigma
     pk1_corrected[i] = f_i * (F * S * L)
     strain_energy[i] = f_i * 0.5 * wp.ddot(S, E) * particle_volume[i]
 
 
 def launch_stress(model, solver, state_in, state_out, time, dt):
-    wp.launch(
+    launch_split(
         compute_stress,
-        dim=model.particle_count,
+        model,
+        solver.threads,
         inputs=[
             model.neighbour_offsets,
             model.neighbour_indices,
@@ -121,6 +132,7 @@ def launch_stress(model, solver, state_in, state_out, time, dt):
             state_out.particle_displacement,
             state_in.particle_damage,
             state_in.particle_damage_time,
+            solver.particle_interaction,
             model.material.lame_lambda,
             model.material.shear_modulus,
             model.material.hb_m,
@@ -137,8 +149,8 @@ def launch_stress(model, solver, state_in, state_out, time, dt):
             state_out.particle_strain_energy,
             state_out.particle_damage,
             state_out.particle_damage_time,
+            solver.particle_interaction_out,
             solver.particle_dirty,
             solver.damage_counter,
         ],
-        device=model.device,
     )

@@ -1,0 +1,183 @@
+"""Kernel micro-benchmarks of the GPD step on the UCS specimen (`gpdwarp bench`).
+
+Times each kernel of a step, the whole fracture step (damage check and particle contact
+active, as after the first failure) and the elastic-only step, a floor (the cheapest pass
+over every neighbour pair), and the NumPy reference of the elastic step. Prints ns per
+neighbour pair, particle-steps per second, bytes per particle and peak memory.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import resource
+import time
+
+import numpy as np
+import warp as wp
+
+from gpdwarp.kernels import contact as contact_kernels
+from gpdwarp.kernels import correction as correction_kernels
+from gpdwarp.kernels import damage as damage_kernels
+from gpdwarp.kernels import floor as floor_kernels
+from gpdwarp.kernels import forces as force_kernels
+from gpdwarp.kernels import integrate as integrate_kernels
+from gpdwarp.kernels import neighbours as neighbour_kernels
+from gpdwarp.kernels import stress as stress_kernels
+from gpdwarp.kernels.launch import launch_split
+from gpdwarp.solver import GPDSolver
+
+SIZES = {"7.5k": 2.0e-3, "60k": 1.0e-3, "480k": 0.5e-3}  # UCS specimen spacing for each size
+
+
+def _timeit(fn, device, repeat: int) -> float:
+    """Best-of-3 mean seconds per call over `repeat` calls."""
+    fn()
+    wp.synchronize_device(device)
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(repeat):
+            fn()
+        wp.synchronize_device(device)
+        best = min(best, (time.perf_counter() - t0) / repeat)
+    return best
+
+
+def array_bytes(*objs) -> int:
+    seen, total = set(), 0
+    for obj in objs:
+        for value in vars(obj).values():
+            if isinstance(value, wp.array) and id(value) not in seen:
+                seen.add(id(value))
+                total += value.capacity
+    return total
+
+
+def bench_size(label: str, dx: float, device, threads: int, repeat: int, numpy_reference: bool) -> dict:
+    from gpdwarp.scenarios.ucs import UCS
+
+    scene = UCS({"dx": dx})
+    model, _ = scene.build(device)
+    n, pairs = model.particle_count, model.pair_count
+    fracture = GPDSolver(model, damage=True, threads=threads)
+    elastic = GPDSolver(model, damage=False, threads=threads)
+    a, b = model.state(), model.state()
+    dt = fracture.stable_time_step()
+    # a realistic strain state, then contact switched on as after the first failure
+    X = model.reference_positions_host.astype(np.float64)
+    a.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
+    fracture.update_forces(a)
+    fracture.contact_active = True
+    t_new = a.time + dt
+    times = {}
+    times["neighbour_build"] = _timeit(
+        lambda: neighbour_kernels.build_neighbour_list(model.particle_reference_position, model.support_radius, device),
+        device, max(1, repeat // 10))
+
+    def all_corrections():
+        fracture.particle_dirty.fill_(1)
+        correction_kernels.launch_correction(model, fracture)
+
+    times["correction_matrices"] = _timeit(all_corrections, device, repeat)
+    times["interaction_factor"] = _timeit(lambda: damage_kernels.launch_interaction_factor(model, fracture, a, t_new), device, repeat)
+    times["deformation_and_stress_with_damage_check"] = _timeit(
+        lambda: stress_kernels.launch_stress(model, fracture, a, b, t_new, dt), device, repeat)
+    times["deformation_and_stress_elastic"] = _timeit(
+        lambda: stress_kernels.launch_stress(model, elastic, a, b, t_new, dt), device, repeat)
+    times["stress_divergence_hourglass_viscosity"] = _timeit(
+        lambda: force_kernels.launch_forces(model, fracture, b, b.particle_force), device, repeat)
+    times["plane_contact"] = _timeit(lambda: contact_kernels.launch_plane_contact(model, b, t_new, dt), device, repeat)
+    times["particle_contact"] = _timeit(lambda: contact_kernels.launch_particle_contact(model, fracture, b), device, repeat)
+    times["integration"] = _timeit(lambda: (integrate_kernels.launch_kick_drift(model, a, b, dt),
+                                            integrate_kernels.launch_kick(model, fracture, a, b, dt)), device, repeat)
+
+    def fracture_step():
+        fracture.step(a, b, dt)
+
+    def elastic_step():
+        elastic.step(a, b, dt)
+
+    times["fracture_step"] = _timeit(fracture_step, device, repeat)
+    times["elastic_step"] = _timeit(elastic_step, device, repeat)
+    values = wp.array(X.astype(np.float32), dtype=wp.vec3, device=device)
+    out = wp.zeros_like(values)
+    times["floor_pair_pass"] = _timeit(lambda: launch_split(
+        floor_kernels.pair_pass_floor, model, threads, [model.neighbour_offsets, model.neighbour_indices, values], [out]),
+        device, repeat)
+    result = {
+        "size": label, "dx": dx, "particles": n, "pairs": pairs, "neighbours_per_particle": pairs / n,
+        "device": str(device), "threads": threads if not device.is_cuda else None,
+        "seconds": times,
+        "ns_per_pair": {k: v / pairs * 1e9 for k, v in times.items()},
+        "fracture_particle_steps_per_second": n / times["fracture_step"],
+        "elastic_particle_steps_per_second": n / times["elastic_step"],
+        "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
+        "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
+        "bytes_per_particle": array_bytes(model, a, b, fracture) / n,
+    }
+    if numpy_reference:
+        from gpdwarp.reference_numpy import NumpyElasticStep
+
+        ref = NumpyElasticStep(model, fracture.hourglass_alpha)
+        u = a.particle_displacement.numpy().astype(np.float64)
+        t0 = time.perf_counter()
+        ref.forces(u)
+        t_ref = time.perf_counter() - t0
+        result["numpy_elastic_step_seconds"] = t_ref
+        result["speedup_over_numpy"] = t_ref / times["elastic_step"]
+    return result
+
+
+def run_bench(device="cpu", sizes=("7.5k", "60k", "480k"), threads=None, repeat=None, numpy_reference=True) -> dict:
+    from gpdwarp.solver import default_threads
+
+    device = wp.get_device(device)
+    threads = threads or default_threads()
+    results = []
+    for label in sizes:
+        reps = repeat or {"7.5k": 50, "60k": 10, "480k": 3}.get(label, 5)
+        with wp.ScopedDevice(device):
+            results.append(bench_size(label, SIZES[label], device, threads, reps,
+                                      numpy_reference and label != "480k"))
+    return {
+        "machine": {"platform": platform.platform(), "processor": platform.processor(), "cpu": _cpu_name(),
+                    "device": str(device), "device_name": device.name, "warp": wp.__version__},
+        "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+        "results": results,
+    }
+
+
+def _cpu_name() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def format_report(report: dict) -> str:
+    lines = [f"gpdwarp bench on {report['machine']['device']} ({report['machine']['device_name']}; "
+             f"{report['machine']['cpu']}), warp {report['machine']['warp']}", ""]
+    keys = list(report["results"][0]["seconds"])
+    head = "| kernel | " + " | ".join(f"{r['size']} ({r['particles']} p, {r['neighbours_per_particle']:.1f} nb): ms / ns per pair"
+                                        for r in report["results"]) + " |"
+    lines += [head, "|---|" + "---|" * len(report["results"])]
+    for k in keys:
+        lines.append(f"| {k} | " + " | ".join(f"{r['seconds'][k] * 1e3:.2f} / {r['ns_per_pair'][k]:.2f}" for r in report["results"]) + " |")
+    lines.append("")
+    for r in report["results"]:
+        text = (f"{r['size']}: fracture step {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
+                f"elastic {r['elastic_particle_steps_per_second'] / 1e6:.2f} M; fracture step = "
+                f"{r['fracture_step_over_two_floor_passes']:.2f} x two floor passes; elastic/fracture = "
+                f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle")
+        if "speedup_over_numpy" in r:
+            text += f"; NumPy reference {r['numpy_elastic_step_seconds'] * 1e3:.0f} ms/step, speed-up {r['speedup_over_numpy']:.1f}x"
+        lines.append(text)
+    per = [r["seconds"]["fracture_step"] / r["particles"] for r in report["results"]]
+    if len(per) > 1:
+        lines.append(f"cost per particle-step at {report['results'][-1]['size']} / at {report['results'][0]['size']}: {per[-1] / per[0]:.2f}")
+    lines.append(f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB")
+    return "\n".join(lines)
