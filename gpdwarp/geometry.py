@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -28,3 +30,131 @@ def face_layer(positions: np.ndarray, axis: int, side: str, dx: float) -> np.nda
     coord = positions[:, axis]
     edge = coord.min() if side == "min" else coord.max()
     return np.abs(coord - edge) < 0.25 * dx
+
+
+# Discs, cylinders and the notched semi-circular bend specimen ------------------------------
+#
+# Same convention as `cuboid`: a cell-centred lattice of spacing dx whose cells each hold one
+# particle at the centre, cut by a shape mask (cell kept when its centre lies inside the shape).
+# Curved edges are therefore staircases of cell size dx; the volume converges as O(dx / R).
+# The disc plane is x-y and the thickness runs along z over [0, round(thickness / dx) dx].
+
+
+def _lattice_axis(lo: float, hi: float, dx: float, centred: bool) -> np.ndarray:
+    """Cell centres on [lo, hi] with spacing dx; one centre on 0 if `centred`, else cell faces on 0."""
+    shift = 0.0 if centred else 0.5 * dx
+    k = np.arange(np.floor((lo - shift) / dx) - 1, np.ceil((hi - shift) / dx) + 2)
+    return k * dx + shift
+
+
+def _through_thickness(xy: np.ndarray, thickness: float, dx: float) -> np.ndarray:
+    nz = int(lattice_counts([thickness], dx)[0])
+    z = (np.arange(nz) + 0.5) * dx
+    xyz = np.repeat(xy, nz, axis=0)
+    return np.column_stack([xyz, np.tile(z, len(xy))])
+
+
+def lattice_notch(notch_length: float, notch_width: float, dx: float) -> tuple[float, float]:
+    """(length, width) [m] of a notch as the lattice cuts it: whole cells, round(size / dx) of them,
+    at least one cell wide (a notch narrower than a cell is one cell wide; see `semicircular_disc`)."""
+    if notch_length <= 0.0:
+        return 0.0, 0.0
+    rows = max(1, int(np.rint(notch_length / dx)))
+    columns = max(1, int(np.rint(notch_width / dx)))
+    return rows * dx, columns * dx
+
+
+def semicircular_disc(diameter: float, thickness: float, dx: float, notch_length: float = 0.0,
+                      notch_width: float = 0.0) -> np.ndarray:
+    """Semi-circular disc with an optional straight notch, shape [n, 3] [m].
+
+    The flat edge lies on y = 0 with its middle at x = 0, the curved edge on x^2 + y^2 = R^2, y > 0.
+    The notch is cut from the middle of the flat edge along +y: the cells with |x| < w/2 and
+    y < a, with (a, w) = lattice_notch(notch_length, notch_width, dx). The lattice is placed so
+    that the notch removes whole columns symmetric about x = 0 (a cell centre on x = 0 for an odd
+    number of columns, a cell face for an even one), hence the disc stays mirror-symmetric.
+
+    The notch gap (w + dx between centres) is narrower than the kernel support 2.4 dx for a one-
+    or two-cell notch: pairs across it stay neighbours unless severed by `notch_slit`.
+    """
+    radius = 0.5 * diameter
+    a, w = lattice_notch(notch_length, notch_width, dx)
+    columns = int(np.rint(w / dx)) if w > 0.0 else 1
+    x = _lattice_axis(-radius, radius, dx, centred=columns % 2 == 1)
+    y = (np.arange(int(np.ceil(radius / dx)) + 1) + 0.5) * dx
+    gx, gy = np.meshgrid(x, y, indexing="ij")
+    gx, gy = gx.ravel(), gy.ravel()
+    keep = gx * gx + gy * gy < radius * radius
+    if a > 0.0:
+        keep &= ~((np.abs(gx) < 0.5 * w) & (gy < a))
+    return _through_thickness(np.column_stack([gx[keep], gy[keep]]), thickness, dx)
+
+
+def disc(diameter: float, thickness: float, dx: float, centre=(0.0, 0.0)) -> np.ndarray:
+    """Full disc of `diameter` [m] in the x-y plane about `centre`, thickness along z; shape [n, 3]."""
+    radius = 0.5 * diameter
+    x = _lattice_axis(-radius, radius, dx, centred=False)
+    gx, gy = np.meshgrid(x, x, indexing="ij")
+    gx, gy = gx.ravel(), gy.ravel()
+    keep = gx * gx + gy * gy < radius * radius
+    xy = np.column_stack([gx[keep] + centre[0], gy[keep] + centre[1]])
+    return _through_thickness(xy, thickness, dx)
+
+
+def cylinder(diameter: float, length: float, dx: float, axis: int = 2) -> np.ndarray:
+    """Solid circular cylinder (a core), shape [n, 3] [m]: its axis along `axis` through the origin,
+    from 0 to round(length / dx) dx along it (axis 1: a core standing on y = 0, loaded along y)."""
+    xyz = disc(diameter, length, dx)
+    order = {0: (2, 0, 1), 1: (0, 2, 1), 2: (0, 1, 2)}[axis]
+    return xyz[:, order]
+
+
+@dataclass
+class Slit:
+    """A planar cut of zero thickness: reference pairs whose segment crosses it are severed.
+
+    The slit is the part of the plane through `point` with unit `normal` that lies in the box
+    [lo, hi] (3-tuples [m], +-inf allowed). A pair (X_i, X_j) crosses it when X_i and X_j lie
+    strictly on opposite sides of the plane and the crossing point lies in the box.
+    """
+
+    point: tuple
+    normal: tuple
+    lo: tuple = (-np.inf, -np.inf, -np.inf)
+    hi: tuple = (np.inf, np.inf, np.inf)
+
+    def severs(self, Xi: np.ndarray, Xj: np.ndarray) -> np.ndarray:
+        """Boolean per pair, Xi and Xj of shape [pairs, 3]."""
+        p, n = np.asarray(self.point, float), np.asarray(self.normal, float)
+        di, dj = (Xi - p) @ n, (Xj - p) @ n
+        crossing = di * dj < 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.where(crossing, di / (di - dj), 0.0)
+        c = Xi + s[:, None] * (Xj - Xi)
+        inside = np.all((c >= np.asarray(self.lo, float)) & (c <= np.asarray(self.hi, float)), axis=1)
+        return crossing & inside
+
+
+def notch_slit(notch_length: float, notch_width: float, dx: float) -> Slit:
+    """The mid-plane x = 0 of the notch of `semicircular_disc`, from below the flat edge to its tip."""
+    a, _ = lattice_notch(notch_length, notch_width, dx)
+    return Slit(point=(0.0, 0.0, 0.0), normal=(1.0, 0.0, 0.0), hi=(np.inf, a, np.inf))
+
+
+def sever_pairs(offsets: np.ndarray, indices: np.ndarray, positions: np.ndarray, slits) -> tuple[np.ndarray, np.ndarray]:
+    """CSR neighbour lists (offsets [n + 1], indices) without the pairs that any slit severs.
+
+    The test is symmetric in i and j, so the lists stay symmetric; the order within each
+    particle's list is kept (it fixes the summation order of the kernels).
+    """
+    offsets = np.asarray(offsets, np.int64)
+    indices = np.asarray(indices)[: offsets[-1]]
+    owner = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
+    X = np.asarray(positions, np.float64)
+    cut = np.zeros(len(indices), bool)
+    for slit in slits:
+        cut |= slit.severs(X[owner], X[indices])
+    keep = ~cut
+    counts = np.bincount(owner[keep], minlength=len(offsets) - 1)
+    new_offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    return new_offsets, indices[keep].astype(np.int32)

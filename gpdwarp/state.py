@@ -21,10 +21,12 @@ class State:
         particle_viscous_dissipation: energy dissipated by artificial viscosity [J], float, cumulative.
         particle_external_work: work done on the particle by rigid planes [J], float, cumulative.
         plane_force: normal force [N] of plane k on particle i, shape [particle_count, plane_count].
+        cylinder_force: force [N] (normal and friction) of rigid cylinder k on particle i, vec3,
+            shape [particle_count, cylinder_count]; its work goes into particle_external_work.
         time [s], step: host scalars.
     """
 
-    def __init__(self, particle_count: int, plane_count: int, device):
+    def __init__(self, particle_count: int, plane_count: int, device, cylinder_count: int = 0):
         n = particle_count
         self.particle_displacement = wp.zeros(n, dtype=wp.vec3, device=device)
         self.particle_velocity = wp.zeros(n, dtype=wp.vec3, device=device)
@@ -37,6 +39,7 @@ class State:
         self.particle_viscous_dissipation = wp.zeros(n, dtype=float, device=device)
         self.particle_external_work = wp.zeros(n, dtype=float, device=device)
         self.plane_force = wp.zeros((n, max(plane_count, 1)), dtype=float, device=device)
+        self.cylinder_force = wp.zeros((n, max(cylinder_count, 1)), dtype=wp.vec3, device=device)
         self.time = 0.0
         self.step = 0
         # set by the solver once particle_force matches particle_displacement
@@ -54,6 +57,7 @@ class State:
         "particle_viscous_dissipation",
         "particle_external_work",
         "plane_force",
+        "cylinder_force",
     )
 
     def assign(self, other: "State") -> None:
