@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(PY) -m gpdwarp run ucs-elastic --out runs/ucs-elastic-$$(date +%Y%m%d-%H%M%S)
+	$(PY) -m gpdwarp run ucs --set speed=2 --set omega=20 --out runs/ucs-$$(date +%Y%m%d-%H%M%S)
 
 test: $(STAMP)
 	$(PY) -m pytest -q

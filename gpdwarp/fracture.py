@@ -42,10 +42,10 @@ class FractureProbe:
         self.last = {"labels": np.full(model.particle_count, 0, np.int32), "count": 1, "volumes": []}
         self._last_damaged = -1
 
-    def fragments(self, damage: np.ndarray) -> dict:
+    def fragments(self, damage: np.ndarray, pair_broken: np.ndarray | None = None) -> dict:
         damaged = int(np.count_nonzero(damage))
         if damaged != self._last_damaged:
-            self.last = self.counter(damage)
+            self.last = self.counter(damage, pair_broken)
             self._last_damaged = damaged
         return self.last
 
@@ -58,13 +58,14 @@ class FractureProbe:
             "shear_fraction": np.count_nonzero(damage == 2) / n,
         }
         if time + 1e-15 >= self._next:
-            self.fragments(damage)
+            self.fragments(damage, host.get("pair_broken"))
             self._next = time + self.fragment_interval
         row["fragments"] = float(self.last["count"])
         return row
 
 
-def summarize_fracture(history: list[dict], probe: FractureProbe, final_damage: np.ndarray) -> dict:
+def summarize_fracture(history: list[dict], probe: FractureProbe, final_damage: np.ndarray,
+                       final_pair_broken: np.ndarray | None = None) -> dict:
     t = np.array([r["time"] for r in history])
     stress = np.array([r["compressive_stress"] for r in history])
     strain = np.array([r["compressive_strain"] for r in history])
@@ -82,13 +83,15 @@ def summarize_fracture(history: list[dict], probe: FractureProbe, final_damage: 
                    crack_initiation_time=float(t[k]))
     else:
         out.update(crack_initiation_stress=None, crack_initiation_strain=None, crack_initiation_time=None)
+    final = probe.counter(final_damage, final_pair_broken)
     co = np.flatnonzero(frags >= 2)
+    if not co.size and final["count"] >= 2:
+        co = np.array([len(history) - 1])  # split between the last fragment count and the end
     if co.size:
         k = int(co[0])
         out.update(coalescence_time=float(t[k]), coalescence_stress=float(stress[k]), coalescence_strain=float(strain[k]))
     else:
         out.update(coalescence_time=None, coalescence_stress=None, coalescence_strain=None)
-    final = probe.counter(final_damage)
     n = final_damage.size
     tensile = np.count_nonzero(final_damage == 1) / n
     shear = np.count_nonzero(final_damage == 2) / n

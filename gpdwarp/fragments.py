@@ -1,11 +1,11 @@
 """Fragments: connected components of intact particles linked by unbroken neighbour pairs.
 
-A pair is unbroken while both its particles are intact; it is exactly the set of pairs
-that still interact in the solver. Because the kernel support is 2.4 dx, intact particles
-on both sides of a single damaged layer still interact: the rock comes apart only where
-the damaged band is two to three particles wide, and that is what this count sees.
-Components smaller than `min_fraction` of the specimen's particles are debris, not
-fragments (default 1%: at dx = 2 mm, 75 particles, 0.6 cm^3).
+A pair is unbroken while both its particles are intact and no released particle cuts it
+(kernels/correction.py): exactly the pairs that still interact in the solver. Components
+smaller than `min_fraction` of the specimen's particles are debris, not fragments
+(default 1%: at dx = 2 mm, 75 particles, 0.6 cm^3). Particles that cannot fail (the
+platen contact layers of the ucs scene) belong to no fragment: on their own they would
+count as two "fragments" of a specimen that is damaged through.
 """
 
 from __future__ import annotations
@@ -24,15 +24,19 @@ class FragmentCounter:
         owner = np.repeat(np.arange(model.particle_count), np.diff(off))
         keep = owner < idx  # each pair once
         self.pair_i, self.pair_j = owner[keep], idx[keep]
+        self.pair_index = np.flatnonzero(keep)
+        self.breakable = model.particle_breakable_host
         self.n = model.particle_count
         self.volume = float(model.dx**3)
         self.min_size = max(1, int(np.ceil(min_fraction * self.n)))
         self.min_fraction = min_fraction
 
-    def __call__(self, damage: np.ndarray) -> dict:
+    def __call__(self, damage: np.ndarray, pair_broken: np.ndarray | None = None) -> dict:
         """labels (fragment index by decreasing size, -1 for damaged or debris), count, volumes [m^3]."""
-        intact = damage == 0
+        intact = (damage == 0) & self.breakable
         keep = intact[self.pair_i] & intact[self.pair_j]
+        if pair_broken is not None:
+            keep &= pair_broken[self.pair_index] == 0
         graph = coo_matrix((np.ones(int(keep.sum()), np.int8), (self.pair_i[keep], self.pair_j[keep])), shape=(self.n, self.n))
         _, comp = connected_components(graph, directed=False)
         comp = np.where(intact, comp, -1)

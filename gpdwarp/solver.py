@@ -91,6 +91,9 @@ class GPDSolver:
         # after this step's failures (read by the force kernel); ones while damage is off
         self.particle_interaction = wp.ones(n, dtype=float, device=d)
         self.particle_interaction_out = wp.ones(n, dtype=float, device=d)
+        # pairs cut by released particles (kernels/correction.py); a function of the damage
+        # history, rebuilt from it on restart
+        self.pair_broken = wp.zeros(max(model.pair_count, 1), dtype=wp.int32, device=d)
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
         self.contact_active = False
         if self.contact_enabled:
@@ -152,7 +155,8 @@ class GPDSolver:
         state_out.force_valid = True
 
     def reset_caches(self, state: State) -> None:
-        """After loading a state (restart): correction matrices and contact activity from its damage."""
+        """After loading a state (restart): cut pairs, correction matrices and contact activity from its damage."""
+        self.pair_broken.zero_()
         self.invalidate_correction()
         self.contact_active = False
         self._update_contact_activity(state)

@@ -69,22 +69,47 @@ def compute_correction(
     eigenvalue_floor: float,
     # outputs
     particle_dirty: wp.array[wp.int32],
+    pair_broken: wp.array[wp.int32],
     particle_correction: wp.array[wp.mat33],
 ):
-    """Recompute L_i where the intact neighbourhood changed (particle_dirty[i] != 0)."""
+    """Where the bonded neighbourhood changed (particle_dirty[i] != 0): the pairs a released
+    particle now cuts, then L_i over the remaining bonded pairs.
+
+    A pair (i, k) is cut by a released particle j (f_j = 0, a neighbour of both) lying inside
+    the sphere whose diameter is the pair, i.e. seeing the pair under an obtuse angle,
+    (X_i - X_j) . (X_k - X_j) < -0.01 |X_i - X_j| |X_k - X_j| (the Gabriel test; the margin
+    keeps the right angles of the lattice, pairs running alongside a crack, bonded): the crack
+    that j stands for lies across the pair. Without this, pairs reaching
+    over a one-particle damaged band would read the crack's opening as strain of the intact
+    particles on either side, fail them, and widen the band without end.
+    """
     i = wp.tid()
     if particle_dirty[i] == 0:
         return
     particle_dirty[i] = 0
+    start = neighbour_offsets[i]
+    end = neighbour_offsets[i + 1]
     if particle_interaction[i] <= 0.0:
         particle_correction[i] = wp.identity(n=3, dtype=float)
         return
     xi = reference_position[i]
+    for k in range(start, end):
+        if pair_broken[k] != 0:
+            continue  # broken for good
+        xk = reference_position[neighbour_indices[k]]
+        for q in range(start, end):
+            j = neighbour_indices[q]
+            if q != k and particle_interaction[j] <= 0.0:
+                a = xi - reference_position[j]
+                b = xk - reference_position[j]
+                if wp.dot(a, b) < -0.01 * wp.length(a) * wp.length(b):
+                    pair_broken[k] = 1
+                    break
     # float64: L multiplies O(1) displacement gradients under rotation, see kernels/stress.py
     m = wp.mat33d(0.0)
-    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+    for k in range(start, end):
         j = neighbour_indices[k]
-        if particle_interaction[j] > 0.0:
+        if particle_interaction[j] > 0.0 and pair_broken[k] == 0:
             m += wp.mat33d(wp.outer(reference_position[j] - xi, pair_gradient[k]))
     m = (m + wp.transpose(m)) * wp.float64(0.5)
     particle_correction[i] = wp.mat33(clamped_inverse_spd(m, wp.float64(eigenvalue_floor)))
@@ -118,6 +143,6 @@ def launch_correction(model, solver):
             solver.particle_interaction,
             CORRECTION_EIGENVALUE_FLOOR,
         ],
-        outputs=[solver.particle_dirty, solver.particle_correction],
+        outputs=[solver.particle_dirty, solver.pair_broken, solver.particle_correction],
         device=model.device,
     )

@@ -37,6 +37,7 @@ def compute_forces(
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
     pair_hourglass_weight: wp.array[float],
+    pair_broken: wp.array[wp.int32],
     reference_position: wp.array[wp.vec3],
     particle_volume: wp.array[float],
     particle_mass: wp.array[float],
@@ -77,7 +78,7 @@ def compute_forces(
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
         f_j = interaction[j]
-        if f_j <= 0.0:
+        if f_j <= 0.0 or pair_broken[k] != 0:
             continue
         g = pair_gradient[k]
         f_stress += (Ai + pk1_corrected[j]) * g
@@ -112,6 +113,7 @@ def launch_forces(model, solver, state, force_out):
             model.neighbour_indices,
             model.pair_gradient,
             model.pair_hourglass_weight,
+            solver.pair_broken,
             model.particle_reference_position,
             model.particle_volume,
             model.particle_mass,

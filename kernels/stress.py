@@ -31,6 +31,7 @@ def compute_stress(
     neighbour_offsets: wp.array[wp.int32],
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.int32],
     particle_volume: wp.array[float],
     particle_correction: wp.array[wp.mat33],
     particle_sigma_c: wp.array[float],
@@ -83,7 +84,7 @@ def compute_stress(
     if damage_enabled != 0:
         for k in range(start, end):
             j = neighbour_indices[k]
-            if interaction_in[j] > 0.0:
+            if interaction_in[j] > 0.0 and pair_broken[k] == 0:
                 h += wp.outer(displacement[j] - ui, pair_gradient[k])
     else:
         for k in range(start, end):
@@ -125,6 +126,7 @@ def launch_stress(model, solver, state_in, state_out, time, dt):
             model.neighbour_offsets,
             model.neighbour_indices,
             model.pair_gradient,
+            solver.pair_broken,
             model.particle_volume,
             solver.particle_correction,
             model.particle_sigma_c,

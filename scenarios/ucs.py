@@ -1,9 +1,9 @@
 """ucs: dynamic uniaxial compression of the paper's heterogeneous 60 x 50 x 20 mm prism (sections 3.2-3.3).
 
 Table 2 material, Weibull particle strength (shape omega, scale sigma_c = 200 MPa), one
-platen fixed and one moving at `speed` (strain rate = speed / 0.06 m). The run stops once
-the stress has fallen below stop_ratio x peak and the fragment count has not changed for
-settle_time, or at strain_cap.
+platen fixed and one moving at `speed` (strain rate = speed / 0.06 m). The stress is that
+on the moving platen. The run stops once the stresses on both platens have fallen below
+stop_ratio x peak and the fragment count has not changed for settle_time, or at strain_cap.
 """
 
 from gpdwarp.fracture import FractureProbe, summarize_fracture
@@ -25,7 +25,7 @@ class UCS(Scene):
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
         "strain_cap": Param(0.02, "-", "nominal strain at which the run stops at the latest", low=0.0, high=0.2, low_open=True),
-        "stop_ratio": Param(0.3, "-", "stop once stress < stop_ratio x peak ...", low=0.0, high=1.0),
+        "stop_ratio": Param(0.3, "-", "stop once both platen stresses < stop_ratio x peak ...", low=0.0, high=1.0),
         "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),
         "ramp_time": Param(30.0e-6, "s", "platen speed ramp from rest (see docs/fracture.md)", low=0.0, high=1.0e-2),
     }
@@ -63,21 +63,25 @@ class UCS(Scene):
         row = self.probe.measure(model, host, time)
         row.update(self.fracture.measure(host, time))
         self._last_damage = host["particle_damage"]
+        self._last_pair_broken = host.get("pair_broken")
         return row
 
     def done(self, history):
         peak = max(r["compressive_stress"] for r in history)
         now = history[-1]
-        if peak <= 0.0 or now["compressive_stress"] >= self.p["stop_ratio"] * peak or now["damaged_fraction"] == 0.0:
+        # both ends must have unloaded: at high rates the far end is still loading when the
+        # loaded end has failed
+        load_now = max(now["platen_force"], now["support_force"]) / self.probe.area
+        if peak <= 0.0 or load_now >= self.p["stop_ratio"] * peak or now["damaged_fraction"] == 0.0:
             return False
         recent = [r["fragments"] for r in history if r["time"] >= now["time"] - self.p["settle_time"]]
         return history[0]["time"] < now["time"] - self.p["settle_time"] and min(recent) == max(recent)
 
     def summarize(self, history, model):
-        out = summarize_fracture(history, self.fracture, self._last_damage)
+        out = summarize_fracture(history, self.fracture, self._last_damage, self._last_pair_broken)
         out["strain_rate"] = self.p["speed"] / SIZE[1]
         out["seed"] = self.p["seed"]
         return out
 
     def fragment_ids(self, model, host):
-        return self.fracture.fragments(host["particle_damage"])["labels"]
+        return self.fracture.fragments(host["particle_damage"], host.get("pair_broken"))["labels"]

@@ -132,3 +132,22 @@ def test_particle_fails_on_a_stress_path_where_the_criterion_says(device, path, 
         f = 4.5 * tau * tau / sc + 3.0 / (2.0 * math.sqrt(2.0)) * m * tau - m * 0.5 * (s1 + s3) - s * sc
         # within the bisection's resolution the index is ~0: allow 1e-4 sigma_c of float32 noise
         assert sign * f > -1e-4 * sc
+
+
+def test_released_plane_cuts_every_pair_across_it_and_no_other(device):
+    """A plane of released particles (x index 6 of a 13^3 block) must cut exactly the pairs
+    whose ends lie on opposite sides of it (Gabriel test, kernels/correction.py): the two
+    halves then share no bonded pair, and pairs within a half stay bonded."""
+    dx = 2.0e-3
+    model, solver, state, X, dead = damaged_block(device, lambda X: np.abs(X[:, 0] - 6.5 * dx) < 0.25 * dx)
+    solver.update_forces(state)
+    off = model.neighbour_offsets.numpy()
+    idx = model.neighbour_indices.numpy()[: off[-1]]
+    owner = np.repeat(np.arange(model.particle_count), np.diff(off))
+    broken = solver.pair_broken.numpy()[: off[-1]] != 0
+    live = ~dead[owner] & ~dead[idx]
+    side = np.sign(X[:, 0] - 6.5 * dx)
+    across = live & (side[owner] != side[idx])
+    assert across.any()
+    assert np.all(broken[across])
+    assert not np.any(broken[live & ~across])

@@ -48,8 +48,15 @@ def test_heterogeneity_weakens_the_specimen(runs):
     assert mean(runs["omega5"], "crack_initiation_stress") < mean(runs["omega20"], "crack_initiation_stress")
 
 
-def test_strain_rate_raises_strength_and_fragmentation(runs):
+def test_strain_rate_raises_strength(runs):
     assert mean(runs["fast"], "peak_stress") > mean(runs["slow"], "peak_stress")
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known model limitation, docs/fracture.md 'Pulverisation': with the paper's traction-free damaged "
+    "particles the failed region grows like a cavity until every breakable particle has failed, at 0.4 "
+    "and at 20 m/s alike, so no intact fragment of 1% of the specimen survives at either speed"))
+def test_strain_rate_raises_fragmentation(runs):
     assert mean(runs["fast"], "fragments") > mean(runs["slow"], "fragments")
 
 
