@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 from gpdwarp import Material
+from gpdwarp.verification import bar_wave_speed
 from helpers import block, reference_positions, run_steps, set_displacement, total_energy
 
 
@@ -33,39 +34,9 @@ def test_bar_wave_speed(device):
     tolerance, which covers SPH dispersion at 10 particles per pulse width and the timing of
     the peak to within one sample (0.08 us of 29 us travel, 0.3%).
     """
-    dx = 1.0e-3
-    mat = Material()
-    model, solver = block((0.24, 0.005, 0.005), dx, device, viscosity_alpha=0.0)
-    X = reference_positions(model)
-    c0 = mat.bar_wave_speed
-    x0, w, amp = 0.04, 0.010, 1.0e-6
-    g = amp * np.exp(-(((X[:, 0] - x0) / w) ** 2))
-    u = np.zeros_like(X)
-    u[:, 0] = g
-    v = np.zeros_like(X)
-    v[:, 0] = -c0 * g * (-2.0 * (X[:, 0] - x0) / w**2)  # right-running: v = -c u'(x)
-    a, b = model.state(), model.state()
-    set_displacement(a, u)
-    a.particle_velocity.assign(v.astype(np.float32))
-    stations = [0.07, 0.17]
-    masks = [np.abs(X[:, 0] - (np.floor(s / dx) + 0.5) * dx) < 0.25 * dx for s in stations]
-    xs = [float(X[m, 0].mean()) for m in masks]
-    dt = solver.stable_time_step()
-    steps = int(1.15 * (xs[1] - x0) / c0 / dt)
-    signal = np.zeros((steps, 2))
-    for k in range(steps):
-        solver.step(a, b, dt)
-        a, b = b, a
-        vx = a.particle_velocity.numpy()[:, 0]
-        signal[k] = [vx[m].mean() for m in masks]
-    arrival = []
-    for s in range(2):
-        k = int(np.argmax(signal[:, s]))
-        y0, y1, y2 = signal[k - 1 : k + 2, s]
-        arrival.append((k + 1 + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)) * dt)  # parabolic peak
-    speed = (xs[1] - xs[0]) / (arrival[1] - arrival[0])
-    print(f"bar wave speed {speed:.1f} m/s, analytic {c0:.1f} m/s, error {speed / c0 - 1.0:+.2%}")
-    assert abs(speed / c0 - 1.0) < 0.03, speed
+    result = bar_wave_speed(1.0e-3, device=device)
+    print(f"bar wave speed {result['speed']:.1f} m/s, analytic {result['analytic']:.1f} m/s, error {result['error']:+.2%}")
+    assert abs(result["error"]) < 0.03, result
 
 
 def test_free_vibration_energy_and_no_zero_energy_growth(device):
