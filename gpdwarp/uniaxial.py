@@ -8,8 +8,22 @@ from gpdwarp.geometry import cuboid, face_layer, lattice_counts
 from gpdwarp.material import Material
 from gpdwarp.measure import energies, layer_mean_displacement, plane_reaction
 from gpdwarp.model import ModelBuilder, Plane
+from gpdwarp.params import Param, ParameterError
 
 AXES = "xyz"
+PAPER_PRISM = (0.050, 0.060, 0.020)  # x (width), y (height, the load axis), z (thickness) [m]
+
+
+def spacing_param(default: float = 2.0e-3) -> Param:
+    return Param(default, "m", "particle spacing", low=0.25e-3, high=10.0e-3)
+
+
+def check_spacing(dx: float, size=PAPER_PRISM) -> None:
+    """At least three particles across the thinnest side, else the corrected gradient has no interior."""
+    thin = min(size)
+    if thin / dx < 3:
+        raise ParameterError(f"parameter 'dx' = {dx} leaves fewer than 3 particles across the {thin * 1e3:g} mm "
+                             f"side; accepted is dx <= {thin / 3:.4g} m")
 
 
 def prism_between_platens(size, dx: float, speed: float, ramp_time: float = 0.0, axis: int = 1,

@@ -8,11 +8,11 @@ stop_ratio x peak and the fragment count has not changed for settle_time, or at 
 
 from gpdwarp.fracture import FractureProbe, summarize_fracture
 from gpdwarp.heterogeneity import weibull_strength
-from gpdwarp.params import Param, ParameterError
+from gpdwarp.params import Param
 from gpdwarp.scene import Scene, register
-from gpdwarp.uniaxial import platen_layers, prism_between_platens
+from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
 
-SIZE = (0.050, 0.060, 0.020)  # x (width), y (height, load axis), z (thickness) [m]
+SIZE = PAPER_PRISM
 
 
 @register
@@ -20,7 +20,7 @@ class UCS(Scene):
     name = "ucs"
     description = "dynamic uniaxial compression of the heterogeneous 60 x 50 x 20 mm prism, with fracture"
     params = {
-        "dx": Param(2.0e-3, "m", "particle spacing", low=0.25e-3, high=10.0e-3),
+        "dx": spacing_param(),
         "speed": Param(2.0, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=200.0, low_open=True),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
@@ -31,9 +31,7 @@ class UCS(Scene):
     }
 
     def check(self):
-        if SIZE[2] / self.p["dx"] < 3:
-            raise ParameterError(f"parameter 'dx' = {self.p['dx']} leaves fewer than 3 particles across the 20 mm "
-                                 f"thickness; accepted is dx <= {SIZE[2] / 3:.4g} m")
+        check_spacing(self.p["dx"], SIZE)
 
     @property
     def duration(self):

@@ -5,11 +5,11 @@ come back as the input E and nu (verification of the core engine). The modulus f
 platen travel (youngs_modulus_nominal) also carries the platen and end-zone compliance.
 """
 
-from gpdwarp.params import Param, ParameterError
+from gpdwarp.params import Param
 from gpdwarp.scene import Scene, register
-from gpdwarp.uniaxial import fit_elastic_constants, prism_between_platens
+from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, fit_elastic_constants, prism_between_platens, spacing_param
 
-SIZE = (0.050, 0.060, 0.020)  # x (width), y (height, load axis), z (thickness) [m]
+SIZE = PAPER_PRISM
 
 
 @register
@@ -17,16 +17,14 @@ class UCSElastic(Scene):
     name = "ucs-elastic"
     description = "elastic uniaxial compression of the 60 x 50 x 20 mm prism; measures E and nu"
     params = {
-        "dx": Param(2.0e-3, "m", "particle spacing", low=0.25e-3, high=10.0e-3),
+        "dx": spacing_param(),
         "speed": Param(0.06, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=100.0, low_open=True),
         "strain_end": Param(4.0e-4, "-", "nominal strain at which the run stops", low=0.0, high=5.0e-3, low_open=True),
         "ramp_time": Param(100.0e-6, "s", "platen speed ramp from rest", low=0.0, high=1.0e-2),
     }
 
     def check(self):
-        if SIZE[2] / self.p["dx"] < 3:
-            raise ParameterError(f"parameter 'dx' = {self.p['dx']} leaves fewer than 3 particles across the 20 mm "
-                                 f"thickness; accepted is dx <= {SIZE[2] / 3:.4g} m")
+        check_spacing(self.p["dx"], SIZE)
 
     @property
     def duration(self):
