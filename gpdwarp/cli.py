@@ -1,4 +1,4 @@
-"""Command line: `gpdwarp run SCENE --set key=value ...`, `gpdwarp list`."""
+"""Command line: `gpdwarp run SCENE --set key=value ...`, `gpdwarp validate SCENE ...`, `gpdwarp list`."""
 
 from __future__ import annotations
 
@@ -8,36 +8,54 @@ from pathlib import Path
 
 import warp as wp
 
-from gpdwarp.params import ParameterError, parse_assignments
+from gpdwarp.params import ParameterError, load_params_file, parse_assignments, run_option
 
 wp.config.quiet = True  # Warp's start-up banner and module-load lines are not for users
+wp.config.log_level = getattr(wp, "LOG_WARNING", 30)  # warp >= 1.12 has no config.quiet: the banner is an info log
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED_RUN = 3
+# an interrupted run exits with 128 + the signal number (130 SIGINT, 143 SIGTERM), as shells do
 
 
-def _add_run_args(p):
-    p.add_argument("scene", help="scene name (see `gpdwarp list`)")
+def _add_run_args(p, resume: bool = True):
+    p.add_argument("scene", nargs="?" if resume else None, help="scene name (see `gpdwarp list`)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scene parameter, SI units; repeatable")
+    p.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help="scene parameters from a TOML or JSON file (read as data); --set overrides them")
     p.add_argument("--out", type=Path, default=None, help="run directory (default runs/SCENE-TIMESTAMP)")
     p.add_argument("--device", default="cpu", help="warp device: cpu (default) or cuda:N")
-    p.add_argument("--dt", type=float, default=None, help="time step [s]; at most the stable step (default: the stable step)")
-    p.add_argument("--frame-every", type=float, default=None, metavar="SECONDS", help="simulated time between VTK frames")
+    p.add_argument("--dt", type=run_option("dt"), default=None,
+                   help="time step [s]; at most the stable step (default: the stable step)")
+    p.add_argument("--frame-every", type=run_option("frame_every"), default=None, metavar="SECONDS",
+                   help="simulated time between VTK frames")
+    p.add_argument("--checkpoint-every", type=run_option("checkpoint_every"), default=None, metavar="SECONDS",
+                   help="simulated time between checkpoints (default: the scene's time cap / 20; 0: none)")
     p.add_argument("--force", action="store_true", help="replace an existing run directory")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    if resume:
+        p.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
+                       help="continue an interrupted run from its newest checkpoint, with its recorded parameters")
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gpdwarp", description="General Particle Dynamics of dynamic rock fracture on Warp")
     sub = parser.add_subparsers(dest="command", required=True)
     _add_run_args(sub.add_parser("run", help="run one scene into a run directory"))
+    validate = sub.add_parser("validate", help="check a scene, its parameters and options without running it")
+    _add_run_args(validate, resume=False)
     sub.add_parser("list", help="list scenes and their parameters")
     st = sub.add_parser("study", help="run one of the paper's studies and tabulate it next to the paper")
-    st.add_argument("name", help="ucs-strain-rate or ucs-heterogeneity")
+    st.add_argument("name", help="ucs-strain-rate, ucs-heterogeneity or convergence")
     st.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="ucs parameter for every case")
     st.add_argument("--out", type=Path, default=None, help="study directory (default runs/study-NAME); complete runs are reused")
     st.add_argument("--workers", type=int, default=2, help="parallel runs (processes), default 2")
     st.add_argument("--device", default="cpu")
+    st.add_argument("--seeds", type=int, default=None, metavar="N",
+                    help="ensemble: every case with N derived seeds, mean and 95%% intervals (default runs/ensemble-*)")
+    from gpdwarp.sweep import add_sweep_command
+
+    add_sweep_command(sub)
     bn = sub.add_parser("bench", help="kernel micro-benchmarks of the step on the UCS specimen")
     bn.add_argument("--device", default="cpu")
     bn.add_argument("--size", action="append", default=None, choices=["7.5k", "60k", "480k"],
@@ -55,6 +73,7 @@ def _device(name: str):
     import warp as wp
 
     wp.config.quiet = True
+    wp.config.log_level = getattr(wp, "LOG_WARNING", 30)
     wp.init()
     try:
         return wp.get_device(name)
@@ -63,25 +82,74 @@ def _device(name: str):
         raise ParameterError(f"--device {name!r} is not available; accepted: {', '.join(names)}") from None
 
 
+def scene_from_args(args):
+    """The scene that `--params FILE` and `--set` describe; ParameterError if any of it is not accepted."""
+    from gpdwarp.scene import get_scene
+
+    if not args.scene:
+        raise ParameterError("a scene name is needed (see `gpdwarp list`), or --resume RUN_DIR")
+    cls = get_scene(args.scene)
+    overrides = load_params_file(args.params) if args.params is not None else {}
+    file_scene = overrides.pop("__scene__", None)
+    if file_scene is not None and file_scene != cls.name:
+        raise ParameterError(f"--params '{args.params}' holds parameters of scene '{file_scene}', not '{cls.name}'")
+    overrides.update(parse_assignments(args.set))
+    return cls(overrides)
+
+
 def cmd_run(args) -> int:
     from datetime import datetime
 
-    from gpdwarp.runner import Run, SimulationError
-    from gpdwarp.scene import get_scene
+    from gpdwarp.runner import Run, RunInterrupted, SimulationError
 
-    scene = get_scene(args.scene)(parse_assignments(args.set))
-    device = _device(args.device)
-    out = args.out or Path("runs") / f"{args.scene}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
-    run = Run(scene, out, device=device, dt=args.dt, frame_interval=args.frame_every, force=args.force, quiet=args.quiet)
+    if args.resume is not None:
+        given = [f"--{k.replace('_', '-')}" for k in ("set", "params", "out", "dt", "frame_every", "force")
+                 if getattr(args, k) not in (None, [], False)]
+        if given:
+            raise ParameterError("--resume continues a run with its recorded parameters and options; "
+                                 f"{', '.join(given)} cannot be combined with it")
+        run = Run.resume(args.resume, device=_device(args.device), quiet=args.quiet,
+                         checkpoint_interval=args.checkpoint_every)
+        if args.scene and args.scene != run.scene.name:
+            raise ParameterError(f"--resume '{args.resume}' is a run of scene '{run.scene.name}', not '{args.scene}'")
+        out = args.resume
+    else:
+        scene = scene_from_args(args)
+        device = _device(args.device)
+        out = args.out or Path("runs") / f"{args.scene}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+        run = Run(scene, out, device=device, dt=args.dt, frame_interval=args.frame_every, force=args.force,
+                  quiet=args.quiet, checkpoint_interval=args.checkpoint_every)
     try:
         summary = run.execute()
     except SimulationError:
         return EXIT_FAILED_RUN
+    except RunInterrupted as exc:
+        return exc.exit_code
     if not args.quiet:
         print(f"run directory: {out}")
         for key, value in summary.items():
             if isinstance(value, float):
                 print(f"  {key}: {value:.6g}")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    """Every check `run` makes before it writes anything, and nothing else: exit 0 if all pass."""
+    from gpdwarp.runner import Run, check_run_dir
+
+    scene = scene_from_args(args)
+    device = _device(args.device)
+    if args.out is not None:
+        check_run_dir(args.out, args.force)
+    run = Run(scene, None, device=device, dt=args.dt, frame_interval=args.frame_every, quiet=True,
+              checkpoint_interval=args.checkpoint_every)
+    if not args.quiet:
+        print(f"{scene.name}: valid")
+        print("  " + run.banner())
+        for key, value in scene.p.items():
+            print(f"  {key} = {value!r} [{scene.params[key].unit}]")
+        print(f"  stable dt {run.solver.stable_time_step():.4e} s, time cap {scene.duration:.4e} s, "
+              f"checkpoint every {run.checkpoint_interval:.4e} s")
     return 0
 
 
@@ -91,9 +159,26 @@ def cmd_study(args) -> int:
     if args.workers < 1:
         raise ParameterError(f"--workers = {args.workers} is not accepted: a positive integer is")
     _device(args.device)
-    out = args.out or Path("runs") / f"study-{args.name}"
-    run_study(args.name, out, parse_assignments(args.set), workers=args.workers, device=args.device)
+    if args.seeds is not None and args.seeds < 1:
+        raise ParameterError(f"--seeds = {args.seeds} is not accepted: a positive integer is")
+    ensemble = Path("runs") / f"ensemble-{args.name.removeprefix('ucs-')}"
+    out = args.out or (ensemble if args.seeds else Path("runs") / f"study-{args.name}")
+    if args.name == "convergence":
+        from gpdwarp.convergence import run_convergence
+
+        run_convergence(out, device=args.device)
+        print((out / "speed-vs-error.md").read_text())
+        return 0
+    run_study(args.name, out, parse_assignments(args.set), workers=args.workers, device=args.device, seeds=args.seeds)
     return 0
+
+
+def cmd_sweep(args) -> int:
+    from gpdwarp.sweep import cmd_sweep as run
+
+    if args.device != "cpu" and not (args.scheduler or args.scheduler_file):
+        _device(args.device)
+    return run(args)
 
 
 def cmd_bench(args) -> int:
@@ -124,11 +209,16 @@ def cmd_list(args) -> int:
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its message (exit 2) or the help (exit 0)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         from gpdwarp.render.cli import run_render
 
-        return {"run": cmd_run, "list": cmd_list, "study": cmd_study, "bench": cmd_bench, "render": run_render}[args.command](args)
+        commands = {"run": cmd_run, "validate": cmd_validate, "list": cmd_list, "study": cmd_study, "bench": cmd_bench,
+                    "render": run_render, "sweep": cmd_sweep}
+        return commands[args.command](args)
     except ParameterError as exc:
         print(f"gpdwarp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

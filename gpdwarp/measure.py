@@ -30,3 +30,153 @@ def plane_reaction(model, host: dict, name: str) -> float:
 
 def layer_mean_displacement(host: dict, mask: np.ndarray, axis: int) -> float:
     return float(np.mean(host["particle_displacement"][mask, axis], dtype=np.float64))
+
+
+def interaction_factor_host(damage: np.ndarray, damage_time: np.ndarray, time: float,
+                            release_time: float) -> np.ndarray:
+    """kernels/damage.py interaction_factor on the host: 1 intact, falling to 0 over release_time after failure."""
+    f = np.ones(damage.shape, dtype=np.float64)
+    failed = damage != 0
+    if release_time <= 0.0:
+        f[failed] = 0.0
+    else:
+        f[failed] = np.clip(1.0 - (time - damage_time[failed].astype(np.float64)) / release_time, 0.0, 1.0)
+    return f
+
+
+def reference_pairs(model) -> tuple[np.ndarray, np.ndarray]:
+    """(owner, neighbour) index arrays of every reference pair (CSR expanded), host side."""
+    off = model.neighbour_offsets.numpy()
+    return np.repeat(np.arange(model.particle_count), np.diff(off)), model.neighbour_indices.numpy()[: off[-1]].copy()
+
+
+def particle_contact_energy(model, host: dict, pairs: tuple | None = None) -> float:
+    """Penalty energy [J] of particle-particle contact (kernels/contact.py), sum over pairs of k (d_c - r)^2 / 2.
+
+    Pairs closer than the contact distance d_c, except unbroken ones (both intact and
+    neighbours in the reference configuration), which the continuum handles. Searched among
+    the damaged particles and their reference neighbours (a k-d tree on the host): contact
+    between intact free surfaces of two fragments far from any damage is left out.
+    """
+    from scipy.spatial import cKDTree
+
+    damaged = host["particle_damage"] != 0
+    if not damaged.any():
+        return 0.0
+    if damaged.mean() > 0.25:
+        which = np.arange(model.particle_count)
+    else:
+        owner, idx = pairs if pairs is not None else reference_pairs(model)
+        candidates = damaged.copy()
+        candidates[idx[damaged[owner]]] = True
+        which = np.flatnonzero(candidates)
+    X = model.reference_positions_host[which].astype(np.float64)
+    x = X + host["particle_displacement"][which].astype(np.float64)
+    tree = cKDTree(x, balanced_tree=False, compact_nodes=False)  # cheaper to build, as fast to query here
+    pairs = tree.query_pairs(model.contact_distance, output_type="ndarray")
+    if len(pairs) == 0:
+        return 0.0
+    i, j = pairs[:, 0], pairs[:, 1]
+    intact = ~damaged[which]
+    bonded = intact[i] & intact[j] & (np.sum((X[i] - X[j]) ** 2, axis=1) < model.support_radius**2)
+    r = np.linalg.norm(x[i[~bonded]] - x[j[~bonded]], axis=1)
+    return float(np.sum(0.5 * model.contact_stiffness * (model.contact_distance - r) ** 2))
+
+
+def cylinder_contact_energy(model, host: dict) -> float:
+    """Penalty energy [J] of rigid-cylinder contact, |f|^2 / (2 k) per particle and cylinder (exact if frictionless)."""
+    count = getattr(model, "cylinder_count", 0)
+    if not count or "cylinder_force" not in host:
+        return 0.0
+    f = host["cylinder_force"][:, :count].astype(np.float64)
+    return float(np.sum(f * f) / (2.0 * model.cylinder_stiffness))
+
+
+# The particle-contact energy needs a neighbour search on the host (a few ms for 10^4 particles):
+# it is refreshed every this many records and held in between. It is a small term (crack faces
+# pressed together; ~1% of the work in a 40 m/s impact).
+CONTACT_ENERGY_EVERY = 5
+
+
+class EnergyLedger:
+    """The energy balance of a run, read off host copies of the state at every record.
+
+        kinetic + strain + contact + viscous dissipation + damage dissipation = initial energy + external work
+
+    Damage dissipation is estimated on the host: a particle that fails holds a strain energy
+    psi_f V (read at the first record that sees it damaged, divided by its interaction
+    factor f, or, if its release is already complete, its strain energy at the last record
+    where it was intact); as f falls from 1 to 0 the share (1 - f) psi_f V of it counts as
+    released. The estimate misses the change of the neighbours' strain energy when a failed
+    particle leaves their correction matrices, and the work of the hourglass forces, which
+    have no stored energy: that is what the balance error holds besides time integration.
+
+    energy_balance_error = (tracked - initial - external work) / (initial + external work),
+    positive when the scheme created energy. It is 0 while nothing has been put in.
+    """
+
+    def __init__(self, model, release_time: float):
+        self.model = model
+        self.release_time = float(release_time)
+        n = model.particle_count
+        self.seen_failed = np.zeros(n, dtype=bool)
+        self.failure_energy = np.zeros(n, dtype=np.float64)
+        self.last_intact_energy = np.zeros(n, dtype=np.float64)
+        self.initial_energy: float | None = None
+        self.supplied = 0.0  # initial energy + external work at the last measure [J]
+        self.records = 0
+        self.pair_contact = 0.0
+        self._pairs = None
+
+    ARRAYS = ("seen_failed", "failure_energy", "last_intact_energy")
+
+    def measure(self, host: dict, time: float, energy: dict, particle_contact: bool = False) -> dict:
+        """Damage dissipation, particle and cylinder contact energies and the balance error at `time`.
+
+        energy: the terms of energies(); particle_contact: the solver's particle contact is on.
+        """
+        damage = host["particle_damage"]
+        strain = host["particle_strain_energy"].astype(np.float64)
+        f = interaction_factor_host(damage, host["particle_damage_time"], time, self.release_time)
+        new = (damage != 0) & ~self.seen_failed
+        if new.any():
+            self.failure_energy[new] = np.where(f[new] > 0.0, strain[new] / np.maximum(f[new], 1e-30),
+                                                self.last_intact_energy[new])
+            self.seen_failed |= new
+        intact = damage == 0
+        self.last_intact_energy[intact] = strain[intact]
+        damage_dissipation = float(np.sum(self.failure_energy[self.seen_failed] * (1.0 - f[self.seen_failed])))
+        if not particle_contact:
+            self.pair_contact = 0.0
+        elif self.records % CONTACT_ENERGY_EVERY == 0:
+            if self._pairs is None:
+                self._pairs = reference_pairs(self.model)
+            self.pair_contact = particle_contact_energy(self.model, host, self._pairs)
+        self.records += 1
+        pair_contact = self.pair_contact
+        cylinder_contact = cylinder_contact_energy(self.model, host)
+        tracked = (energy["kinetic_energy"] + energy["strain_energy"] + energy["contact_energy"]
+                   + energy["viscous_dissipation"] + damage_dissipation + pair_contact + cylinder_contact)
+        if self.initial_energy is None:
+            self.initial_energy = tracked - energy["external_work"]
+        supplied = self.supplied = self.initial_energy + energy["external_work"]
+        excess = tracked - supplied
+        return {
+            "damage_dissipation": damage_dissipation,
+            "particle_contact_energy": pair_contact,
+            "cylinder_contact_energy": cylinder_contact,
+            "energy_excess": excess,
+            "energy_balance_error": excess / supplied if supplied > 0.0 else 0.0,
+        }
+
+    def state_dict(self) -> tuple[dict, dict]:
+        """(JSON scalars, arrays) for a checkpoint."""
+        scalars = {"initial_energy": self.initial_energy, "records": self.records, "pair_contact": self.pair_contact}
+        return scalars, {k: getattr(self, k) for k in self.ARRAYS}
+
+    def load_state_dict(self, scalars: dict, arrays: dict) -> None:
+        self.initial_energy = scalars["initial_energy"]
+        self.records = int(scalars["records"])
+        self.pair_contact = float(scalars["pair_contact"])
+        for k in self.ARRAYS:
+            getattr(self, k)[...] = arrays[k]

@@ -1,19 +1,25 @@
-"""Scene parameters as typed data with units and accepted ranges.
+"""Scene parameters and run options as typed data with units and accepted ranges.
 
-Values arrive as strings (CLI `--set key=value`) or JSON/TOML scalars and are converted by
-type, never evaluated. A bad value raises ParameterError naming the parameter, the value
-and what is accepted; the CLI turns it into exit code 2 before anything is written.
+Values arrive as strings (CLI `--set key=value`), as TOML or JSON scalars (`--params FILE`,
+read with tomllib / json as data, never evaluated) or from a run's config.json, and are
+converted by type. A bad value raises ParameterError naming the parameter, the value and
+what is accepted; the CLI turns it into exit code 2 before anything is written.
 """
 
 from __future__ import annotations
 
 import difflib
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 
 class ParameterError(ValueError):
     """A parameter is unknown, malformed or out of its accepted range."""
+
+
+_NONE_WORDS = ("none", "auto", "")
 
 
 @dataclass(frozen=True)
@@ -33,50 +39,73 @@ class Param:
     def accepted(self) -> str:
         if self.kind is bool:
             return "true or false"
-        if self.kind is int and self.low is None and self.high is None:
-            return "an integer"
         lo = "" if self.low is None else f"{self.low:g} {'<' if self.low_open else '<='} "
         hi = "" if self.high is None else f" {'<' if self.high_open else '<='} {self.high:g}"
-        what = "an integer" if self.kind is int else "a number"
+        what = "an integer" if self.kind is int else "a finite number"
         text = f"{what} with {lo}value{hi}" if (lo or hi) else what
-        return text + (" (or 'none' for the scene's choice)" if self.optional else "") + (f" [{self.unit}]" if self.unit else "")
+        text += " (or 'none' for the default)" if self.optional else ""
+        return text + (f" [{self.unit}]" if self.unit else "")
 
     def convert(self, name: str, raw):
-        if raw is None or (isinstance(raw, str) and raw.strip().lower() in ("none", "auto", "")):
+        """The typed value of `raw` (str, bool, int, float or None), or ParameterError."""
+        if raw is None or (isinstance(raw, str) and raw.strip().lower() in _NONE_WORDS):
             if self.optional:
                 return None
-            raise ParameterError(f"parameter '{name}' needs a value: {self.accepted()}")
+            raise ParameterError(f"parameter '{name}' needs a value: accepted is {self.accepted()}")
+        shown = _show(raw)
+        if not isinstance(raw, (str, bool, int, float)):
+            raise ParameterError(f"parameter '{name}' = {shown} is not {self.accepted()}")
         try:
-            if self.kind is bool:
-                if isinstance(raw, bool):
-                    value = raw
-                elif str(raw).strip().lower() in ("1", "true", "yes", "on"):
-                    value = True
-                elif str(raw).strip().lower() in ("0", "false", "no", "off"):
-                    value = False
-                else:
-                    raise ValueError
-            elif self.kind is int:
-                if isinstance(raw, bool):
-                    raise ValueError
-                f = float(raw)
-                if not f.is_integer():
-                    raise ValueError
-                value = int(f)
-            else:
-                if isinstance(raw, bool):
-                    raise ValueError
-                value = float(raw)
-                if not math.isfinite(value):
-                    raise ValueError
+            value = self._typed(raw)
         except (TypeError, ValueError, OverflowError):
-            raise ParameterError(f"parameter '{name}' = {raw!r} is not {self.accepted()}") from None
+            raise ParameterError(f"parameter '{name}' = {shown} is not {self.accepted()}") from None
         if self.kind is not bool:
             bad_low = self.low is not None and (value <= self.low if self.low_open else value < self.low)
             bad_high = self.high is not None and (value >= self.high if self.high_open else value > self.high)
             if bad_low or bad_high:
-                raise ParameterError(f"parameter '{name}' = {raw!r} is out of range: accepted is {self.accepted()}")
+                raise ParameterError(f"parameter '{name}' = {shown} is out of range: accepted is {self.accepted()}")
         return value
+
+    def _typed(self, raw):
+        if self.kind is bool:
+            if isinstance(raw, bool):
+                return raw
+            word = str(raw).strip().lower()
+            if word in ("1", "true", "yes", "on"):
+                return True
+            if word in ("0", "false", "no", "off"):
+                return False
+            raise ValueError
+        if isinstance(raw, bool):  # True is an int in Python, not a number here
+            raise ValueError
+        if self.kind is int:
+            if isinstance(raw, int):
+                return raw
+            if isinstance(raw, str):
+                try:
+                    return int(raw.strip())  # exact for integers beyond float precision
+                except ValueError:
+                    pass
+            f = float(raw)  # '1e3' and 3.0 are integers too
+            if not (math.isfinite(f) and f.is_integer()):
+                raise ValueError
+            return int(f)
+        value = float(raw)
+        if not math.isfinite(value):
+            raise ValueError
+        return value
+
+
+def _show(raw) -> str:
+    """The value as the user wrote it, cut to a readable length."""
+    text = repr(raw)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def unknown_key_message(key: str, known, what: str) -> str:
+    close = difflib.get_close_matches(key, list(known), n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return f"unknown {what} {_show(key)}{hint} (known: {', '.join(sorted(known))})"
 
 
 def resolve(schema: dict[str, Param], overrides: dict, scene: str = "") -> dict:
@@ -84,10 +113,7 @@ def resolve(schema: dict[str, Param], overrides: dict, scene: str = "") -> dict:
     values = {k: p.default for k, p in schema.items()}
     for key, raw in overrides.items():
         if key not in schema:
-            close = difflib.get_close_matches(key, list(schema), n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
-            known = ", ".join(sorted(schema))
-            raise ParameterError(f"unknown parameter '{key}' for scene '{scene}'{hint} (known: {known})")
+            raise ParameterError(unknown_key_message(str(key), schema, f"parameter for scene '{scene}':"))
         values[key] = schema[key].convert(key, raw)
     return values
 
@@ -97,10 +123,100 @@ def parse_assignments(items: list[str]) -> dict[str, str]:
     out = {}
     for item in items or []:
         if "=" not in item:
-            raise ParameterError(f"--set {item!r} is not of the form key=value")
+            raise ParameterError(f"--set {_show(item)} is not of the form key=value")
         key, value = item.split("=", 1)
         key = key.strip().replace("-", "_")
         if not key:
-            raise ParameterError(f"--set {item!r} has an empty key")
+            raise ParameterError(f"--set {_show(item)} has an empty key")
         out[key] = value.strip()
     return out
+
+
+def load_params_file(path) -> dict:
+    """Scene parameters from a TOML (.toml) or JSON (.json) file, read as data.
+
+    The file is a flat table `key = value` of scalars, or a table with a `params` table in
+    it (as a run's config.json has; its `scene` entry, if any, is returned as '__scene__').
+    TOML has no null: write omega = "none" for a parameter's default.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"--params '{path}' cannot be read: {exc}") from None
+    suffix = path.suffix.lower()
+    try:
+        if suffix == ".toml":
+            data = _toml_loads(text)
+        elif suffix == ".json":
+            data = json.loads(text)
+        else:
+            raise ParameterError(f"--params '{path}': accepted are .toml and .json files")
+    except ParameterError:
+        raise
+    except (ValueError, RecursionError) as exc:  # json.JSONDecodeError and tomllib.TOMLDecodeError are ValueErrors
+        raise ParameterError(f"--params '{path}' is not valid {suffix[1:].upper()}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ParameterError(f"--params '{path}' must hold a table of key = value, not {type(data).__name__}")
+    scene = None
+    if isinstance(data.get("params"), dict):
+        scene = data.get("scene")
+        data = data["params"]
+    out = {}
+    for key, value in data.items():
+        if value is not None and not isinstance(value, (str, bool, int, float)):
+            raise ParameterError(f"--params '{path}': parameter '{key}' = {_show(value)} is not a scalar")
+        out[str(key).replace("-", "_")] = value
+    if scene is not None:
+        out["__scene__"] = scene
+    return out
+
+
+def _toml_loads(text: str) -> dict:
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    return tomllib.loads(text)
+
+
+# Material constants a scene may expose as overrides, and the check every run makes of its
+# model's material (runner.Run). nu in (-1, 0.5): the elastic energy is positive definite.
+MATERIAL_PARAMS = {
+    "density": Param(2650.0, "kg/m^3", "mass density", low=0.0, low_open=True),
+    "youngs_modulus": Param(32.0e9, "Pa", "Young's modulus E", low=0.0, low_open=True),
+    "poisson_ratio": Param(0.21, "-", "Poisson's ratio nu", low=-1.0, high=0.5, low_open=True, high_open=True),
+    "sigma_c": Param(200.0e6, "Pa", "intact uniaxial compressive strength (Weibull scale)", low=0.0, low_open=True),
+    "hb_m": Param(25.0, "-", "Hoek-Brown m", low=0.0, low_open=True),
+    "hb_s": Param(0.86, "-", "Hoek-Brown s", low=0.0, high=1.0, low_open=True),
+}
+
+
+def check_material(material) -> None:
+    """ParameterError unless every constant of `material` (a gpdwarp Material) is accepted."""
+    for key, param in MATERIAL_PARAMS.items():
+        param.convert(f"material.{key}", getattr(material, key))
+
+
+# Options of `gpdwarp run` / `validate` that are numbers with units, checked like parameters.
+RUN_OPTIONS = {
+    "dt": Param(None, "s", "time step, at most the stable step", low=0.0, low_open=True, optional=True),
+    "frame_every": Param(None, "s", "simulated time between VTK frames", low=0.0, low_open=True, optional=True),
+    "checkpoint_every": Param(None, "s", "simulated time between checkpoints; 0 for none", low=0.0, optional=True),
+}
+
+
+def run_option(name: str):
+    """An argparse `type=` converter for RUN_OPTIONS[name]: the same message as for parameters."""
+    import argparse
+
+    param = RUN_OPTIONS[name]
+
+    def convert(text: str):
+        try:
+            return param.convert("--" + name.replace("_", "-"), text)
+        except ParameterError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    convert.__name__ = name
+    return convert

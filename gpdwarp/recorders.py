@@ -34,17 +34,36 @@ def _json_default(o):
 
 
 class HistoryRecorder:
-    """Appends rows (dicts with the same keys) to history.csv; the header comes from the first row."""
+    """Appends rows (dicts with the same keys) to history.csv; the header comes from the first row.
 
-    def __init__(self, path: Path, append: bool = False):
+    append=True continues an existing file. rows=[...] (a resumed run) first rewrites the file
+    atomically with exactly these rows (those of its checkpoint; later ones are dropped, as
+    the resumed run records them again), then appends.
+    """
+
+    def __init__(self, path: Path, append: bool = False, rows: list[dict] | None = None):
         self.path = Path(path)
         self.rows: list[dict] = []
         self._file = None
         self._writer = None
+        if rows is not None:
+            tmp = self.path.with_name(self.path.name + ".tmp")
+            with open(tmp, "w", newline="") as f:
+                if rows:
+                    writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+                    writer.writeheader()
+                    for row in rows:
+                        writer.writerow(_csv_row(row))
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self.path)
+            self.rows = [dict(r) for r in rows]
+            append = bool(rows)
         if append and self.path.exists():
-            with open(self.path, newline="") as f:
-                for row in csv.DictReader(f):
-                    self.rows.append({k: float(v) for k, v in row.items()})
+            if rows is None:
+                with open(self.path, newline="") as f:
+                    for row in csv.DictReader(f):
+                        self.rows.append({k: float(v) for k, v in row.items()})
             self._file = open(self.path, "a", newline="")
             self._writer = csv.DictWriter(self._file, fieldnames=list(self.rows[0]) if self.rows else None)
 
@@ -53,7 +72,8 @@ class HistoryRecorder:
             self._file = open(self.path, "w", newline="")
             self._writer = csv.DictWriter(self._file, fieldnames=list(row))
             self._writer.writeheader()
-        self._writer.writerow({k: repr(float(v)) for k, v in row.items()})
+        # one write of the whole line, flushed: a reader (or a kill) never sees half a row
+        self._file.write(_csv_line(self._writer.fieldnames, row))
         self._file.flush()
         self.rows.append(dict(row))
 
@@ -63,9 +83,27 @@ class HistoryRecorder:
             self._file = None
 
 
+def _csv_row(row: dict) -> dict:
+    return {k: repr(float(v)) for k, v in row.items()}
+
+
+def _csv_line(fieldnames, row: dict) -> str:
+    import io
+
+    buf = io.StringIO()
+    csv.DictWriter(buf, fieldnames=fieldnames).writerow(_csv_row(row))
+    return buf.getvalue()
+
+
 def read_history(path: Path) -> list[dict]:
+    """The rows of a history.csv, also of a run in progress: a last line still being written is left out."""
+    import io
+
     with open(path, newline="") as f:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        text = f.read()
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(io.StringIO(text))]
 
 
 def point_data(model, host: dict, fragment_id: np.ndarray | None = None) -> dict:
@@ -114,10 +152,11 @@ class FrameRecorder:
         meshio.write(tmp, meshio.Mesh(points, cells, point_data=point_data(model, host, fragment_id)), binary=True)
         os.replace(tmp, path)
         self.entries = [e for e in self.entries if e[1] != f"frames/{name}"] + [(float(time), f"frames/{name}")]
-        self._write_pvd()
+        self.write_index()
         return path
 
-    def _write_pvd(self) -> None:
+    def write_index(self) -> None:
+        """frames.pvd listing self.entries, replaced atomically."""
         lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
         for t, f in self.entries:
             lines.append(f'    <DataSet timestep="{t:.9e}" group="" part="0" file="{f}"/>')

@@ -98,7 +98,10 @@ class GPDSolver:
         self.contact_active = False
         if self.contact_enabled:
             self.particle_position = wp.zeros(n, dtype=wp.vec3, device=d)
-            self.contact_grid = wp.HashGrid(128, 128, 128, device=d)
+            # a grid of about one cell per particle: a fixed 128^3 grid costs ~1 ms per rebuild
+            # on the CPU whatever the particle count
+            dim = int(min(128, max(8, round(2.0 * n ** (1.0 / 3.0)))))
+            self.contact_grid = wp.HashGrid(dim, dim, dim, device=d)
 
     def stable_time_step(self) -> float:
         """CFL-limited step [s] from the P-wave speed."""
@@ -143,7 +146,7 @@ class GPDSolver:
         stress_kernels.launch_stress(m, self, state_in, state_out, t_new, dt)
         force_kernels.launch_forces(m, self, state_out, state_out.particle_force)
         wp.copy(state_out.particle_external_work, state_in.particle_external_work)
-        contact_kernels.launch_plane_contact(m, state_out, t_new, dt)
+        contact_kernels.launch_plane_contact(m, state_out, t_new, dt, previous=state_in)
         contact_kernels.launch_cylinder_contact(m, state_out, t_new, dt)
         if self.contact_enabled and not self.contact_active and (state_in.step + 1) % CONTACT_CHECK_INTERVAL == 0:
             self.contact_active = int(self.damage_counter.numpy()[0]) > 0

@@ -67,8 +67,12 @@ class State:
         self.time, self.step, self.force_valid = other.time, other.step, other.force_valid
 
     def numpy(self) -> dict[str, np.ndarray]:
-        """Host copies of all arrays (for recorders and checkpoints)."""
-        return {name: getattr(self, name).numpy() for name in self.ARRAY_FIELDS}
+        """Host copies of all arrays (for recorders and checkpoints).
+
+        On the CPU `wp.array.numpy()` is a view of the live array; the copy keeps what a
+        recorder holds from changing under it on the next step.
+        """
+        return {name: np.array(getattr(self, name).numpy(), copy=True) for name in self.ARRAY_FIELDS}
 
     def load_numpy(self, arrays: dict[str, np.ndarray], time: float, step: int) -> None:
         for name in self.ARRAY_FIELDS:

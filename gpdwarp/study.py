@@ -157,9 +157,15 @@ def tabulate(study: str, cases: list[dict], summaries: list[dict], overrides: di
     return rows, "\n".join(lines)
 
 
-def run_study(study: str, out: Path, overrides: dict, workers: int = 2, device: str = "cpu", quiet=False) -> dict:
+def run_study(study: str, out: Path, overrides: dict, workers: int = 2, device: str = "cpu", quiet=False,
+              seeds: int | None = None) -> dict:
     if study not in STUDIES:
         raise ParameterError(f"unknown study '{study}' (known: {', '.join(STUDIES)})")
+    if seeds is not None:  # an ensemble: every case x `seeds` derived seeds, with confidence intervals (gpdwarp/sweep.py)
+        from gpdwarp.sweep import run_study_ensemble
+
+        return run_study_ensemble(study, [dict(c) for c in STUDIES[study]["cases"]], out, overrides, seeds,
+                                  workers=workers, device=device, quiet=quiet)
     from gpdwarp.scenarios.ucs import UCS
 
     cases = []

@@ -43,6 +43,7 @@ def apply_plane_contact(
     stiffness: float,
     time: float,
     dt: float,
+    plane_force_previous: wp.array2d[float],
     # outputs
     force: wp.array[wp.vec3],
     plane_force: wp.array2d[float],
@@ -51,7 +52,8 @@ def apply_plane_contact(
     """Adds plane contact forces to force[i]; plane_force[i, k] is the normal force [N] of plane k on i.
 
     external_work[i] accumulates the work of the moving planes on particle i over the step
-    that ends at `time` (plane speed taken at mid-step).
+    that ends at `time`: trapezoidal in the force (start and end of the step), the plane
+    speed taken at mid-step.
     """
     i = wp.tid()
     X = reference_position[i]
@@ -70,14 +72,15 @@ def apply_plane_contact(
         if overlap > 0.0:
             fn = stiffness * overlap
             f += fn * n
-            speed = wp.dot(plane_velocity[k], n) * ramped_speed(t_mid, plane_ramp_time[k])
-            work += fn * speed * dt
+        speed = wp.dot(plane_velocity[k], n) * ramped_speed(t_mid, plane_ramp_time[k])
+        work += 0.5 * (fn + plane_force_previous[i, k]) * speed * dt
         plane_force[i, k] = fn
     force[i] = f
     external_work[i] = external_work[i] + work
 
 
-def launch_plane_contact(model, state, time, dt):
+def launch_plane_contact(model, state, time, dt, previous=None):
+    """Plane forces on `state` at `time`; `previous` is the state at time - dt (its forces start the work sum)."""
     if model.plane_count == 0:
         return
     wp.launch(
@@ -94,6 +97,7 @@ def launch_plane_contact(model, state, time, dt):
             model.plane_stiffness,
             float(time),
             float(dt),
+            (previous if previous is not None else state).plane_force,
         ],
         outputs=[state.particle_force, state.plane_force, state.particle_external_work],
         device=model.device,
