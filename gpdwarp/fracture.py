@@ -43,10 +43,12 @@ class FractureProbe:
         self._last_damaged = -1
 
     def fragments(self, damage: np.ndarray, pair_broken: np.ndarray | None = None) -> dict:
-        damaged = int(np.count_nonzero(damage))
-        if damaged != self._last_damaged:
+        # recount when the damage or the cut pairs changed: pairs are cut only once a failed
+        # particle's release completes, after its damage code was set
+        key = (int(np.count_nonzero(damage)), -1 if pair_broken is None else int(np.count_nonzero(pair_broken)))
+        if key != self._last_damaged:
             self.last = self.counter(damage, pair_broken)
-            self._last_damaged = damaged
+            self._last_damaged = key
         return self.last
 
     def measure(self, host: dict, time: float) -> dict:

@@ -138,10 +138,13 @@ class Slit:
 def notch_slit(notch_length: float, notch_width: float, dx: float) -> Slit:
     """The mid-plane x = 0 of the notch of `semicircular_disc`, from below the flat edge to its tip."""
     a, _ = lattice_notch(notch_length, notch_width, dx)
-    return Slit(point=(0.0, 0.0, 0.0), normal=(1.0, 0.0, 0.0), hi=(np.inf, a, np.inf))
+    # up to and including the tip: a pair crossing x = 0 exactly at y = a cuts the corner of the
+    # notch's last removed cell (1% of dx absorbs float32 rounding of the reference positions)
+    return Slit(point=(0.0, 0.0, 0.0), normal=(1.0, 0.0, 0.0), hi=(np.inf, a + 0.01 * dx, np.inf))
 
 
-def sever_pairs(offsets: np.ndarray, indices: np.ndarray, positions: np.ndarray, slits) -> tuple[np.ndarray, np.ndarray]:
+def sever_pairs(offsets: np.ndarray, indices: np.ndarray, positions: np.ndarray,
+                slits) -> tuple[np.ndarray, np.ndarray]:
     """CSR neighbour lists (offsets [n + 1], indices) without the pairs that any slit severs.
 
     The test is symmetric in i and j, so the lists stay symmetric; the order within each

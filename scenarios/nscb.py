@@ -1,0 +1,94 @@
+"""nscb: notched semi-circular bend under impact (paper section 5; PHYSICS.md s.5, docs/nscb.md).
+
+Disc of 50 mm diameter, a 5 mm straight notch from the middle of its flat edge, two rigid pins
+33.3 mm apart under the flat edge, a rigid flat bar end (or a pin: head_radius) striking the
+curved edge opposite the notch at 2.25 m/s after a linear speed ramp over ramp_time. Table 1
+material, Weibull strength. The paper gives no thickness: 20 mm is 0.4 D (ISRM practice
+0.4-0.5 D) and the paper's UCS prism thickness. Runs until the specimen has split (fragments
+>= 2, gpdwarp.fragments) plus settle_time, or time_cap.
+"""
+
+import numpy as np
+
+from gpdwarp.bend import first_wave_arrival, notched_semicircular_bend, rigid_contact_zone, summarize_bend
+from gpdwarp.crack import CrackTracker, summarize_crack
+from gpdwarp.fracture import FractureProbe
+from gpdwarp.heterogeneity import weibull_strength
+from gpdwarp.params import Param
+from gpdwarp.scene import Scene, register
+
+DIAMETER, NOTCH_LENGTH, SPAN = 0.050, 0.005, 0.0333  # [m]
+
+
+@register
+class NSCB(Scene):
+    name = "nscb"
+    description = "notched semi-circular bend (50 mm disc, 5 mm notch) struck at 2.25 m/s: crack tip, crack speed, forces"
+    params = {
+        "dx": Param(1.0e-3, "m", "particle spacing", low=0.5e-3, high=5.0e-3),
+        "thickness": Param(0.020, "m", "disc thickness (paper: not given; 0.4 D)", low=0.002, high=0.05),
+        "notch_width": Param(None, "m", "notch width; none = max(1 mm, dx)", low=0.0, low_open=True, high=0.01, optional=True),
+        "speed": Param(2.25, "m/s", "loading-head speed", low=0.0, high=100.0, low_open=True),
+        "ramp_time": Param(20.0e-6, "s", "head speed ramp from rest (docs/nscb.md: shorter ramps shatter the disc)", low=0.0, high=1e-3),
+        "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1e3, optional=True),
+        "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
+        "support_radius": Param(2.5e-3, "m", "radius of the two support pins", low=0.5e-3, high=0.02),
+        "head_radius": Param(None, "m", "loading-head pin radius; none = flat bar end", low=0.5e-3, high=0.1, optional=True),
+        "friction": Param(0.0, "-", "Coulomb friction of the pins (and of a pin head)", low=0.0, high=2.0),
+        "protect_depth": Param(3.0e-3, "m", "particles within this depth of the pins never fail (docs/nscb.md)", low=0.0, high=0.01),
+        "time_cap": Param(300.0e-6, "s", "simulated time at which the run stops at the latest", low=0.0, high=1e-2, low_open=True),
+        "settle_time": Param(0.0, "s", "run on for this long after the split", low=0.0, high=1e-3),
+        "speed_window": Param(5.0e-6, "s", "crack-speed difference window W (gpdwarp/crack.py)", low=1e-7, high=1e-4),
+    }
+    record_interval = 0.5e-6
+    frame_interval = 5.0e-6
+
+    @property
+    def duration(self):
+        return self.p["time_cap"]
+
+    def build(self, device):
+        p = self.p
+        width = p["notch_width"] if p["notch_width"] is not None else max(1.0e-3, p["dx"])
+        self.nscb = s = notched_semicircular_bend(p["dx"], DIAMETER, p["thickness"], NOTCH_LENGTH, width, SPAN,
+                                                  p["speed"], p["ramp_time"], p["support_radius"], p["head_radius"],
+                                                  p["friction"])
+        sigma_c = weibull_strength(s.builder.particle_count, p["omega"], s.builder.material.sigma_c, p["seed"])
+        breakable = ~rigid_contact_zone(s.positions, s.supports, p["protect_depth"])
+        model = s.builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
+        self.crack = CrackTracker(model, s.notch_tip, speed_window=p["speed_window"])
+        self.fracture = FractureProbe(model, fragment_interval=float("inf"))  # damage fractions; fragments: _fragments
+        return model, {"damage": True}
+
+    def measure(self, model, host, time):
+        self._host = host
+        row = {**self.nscb.probe.measure(model, host, time), **self.crack.measure(host, time),
+               **self.fracture.measure(host, time)}
+        row["fragments"] = float(self._fragments(host)["count"])
+        return row
+
+    def _fragments(self, host):
+        # recount when a particle fails or a pair is cut: pairs are cut after the release, when the
+        # damage count may no longer change (FractureProbe's cache looks at the damage only)
+        damage, cut = host["particle_damage"], host.get("pair_broken")
+        key = (int(np.count_nonzero(damage)), -1 if cut is None else int(np.count_nonzero(cut)))
+        if key != getattr(self, "_fragment_key", None):
+            self._fragment_key, self._fragment_last = key, self.fracture.counter(damage, cut)
+        return self._fragment_last
+
+    def done(self, history):
+        split = [r["time"] for r in history if r["fragments"] >= 2]
+        return bool(split) and history[-1]["time"] >= split[0] + self.p["settle_time"]
+
+    def summarize(self, history, model):
+        final = self._fragments(self._host)
+        split = [r["time"] for r in history if r["fragments"] >= 2]
+        return {**summarize_crack(history, self.crack, self._host, self.nscb.ligament, model.dx),
+                **summarize_bend(history, first_wave_arrival(self.nscb, model.material.p_wave_speed)),
+                "fragments": final["count"], "fragment_volumes": final["volumes"],
+                "split_time": split[0] if split else None,
+                "damaged_fraction": history[-1]["damaged_fraction"], "notch_length_lattice": self.nscb.notch[0],
+                "notch_width_lattice": self.nscb.notch[1], "seed": self.p["seed"]}
+
+    def fragment_ids(self, model, host):
+        return self._fragments(host)["labels"]
