@@ -93,7 +93,7 @@ class GPDSolver:
         self.particle_interaction_out = wp.ones(n, dtype=float, device=d)
         # pairs cut by released particles (kernels/correction.py); a function of the damage
         # history, rebuilt from it on restart
-        self.pair_broken = wp.zeros(max(model.pair_count, 1), dtype=wp.int32, device=d)
+        self.pair_broken = wp.zeros(max(model.pair_count, 1), dtype=wp.uint8, device=d)
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
         self.contact_active = False
         if self.contact_enabled:

@@ -39,7 +39,8 @@ class State:
         self.particle_viscous_dissipation = wp.zeros(n, dtype=float, device=device)
         self.particle_external_work = wp.zeros(n, dtype=float, device=device)
         self.plane_force = wp.zeros((n, max(plane_count, 1)), dtype=float, device=device)
-        self.cylinder_force = wp.zeros((n, max(cylinder_count, 1)), dtype=wp.vec3, device=device)
+        # no per-particle storage for a kind of rigid body the model does not have
+        self.cylinder_force = wp.zeros((n if cylinder_count else 1, max(cylinder_count, 1)), dtype=wp.vec3, device=device)
         self.time = 0.0
         self.step = 0
         # set by the solver once particle_force matches particle_displacement

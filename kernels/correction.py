@@ -69,7 +69,7 @@ def compute_correction(
     eigenvalue_floor: float,
     # outputs
     particle_dirty: wp.array[wp.int32],
-    pair_broken: wp.array[wp.int32],
+    pair_broken: wp.array[wp.uint8],
     particle_correction: wp.array[wp.mat33],
 ):
     """Where the bonded neighbourhood changed (particle_dirty[i] != 0): the pairs a released
@@ -93,8 +93,14 @@ def compute_correction(
         particle_correction[i] = wp.identity(n=3, dtype=float)
         return
     xi = reference_position[i]
+    released = int(0)
+    for q in range(start, end):
+        if particle_interaction[neighbour_indices[q]] <= 0.0:
+            released += 1
     for k in range(start, end):
-        if pair_broken[k] != 0:
+        if released == 0:
+            break  # nothing can cut a pair
+        if pair_broken[k] != wp.uint8(0):
             continue  # broken for good
         xk = reference_position[neighbour_indices[k]]
         for q in range(start, end):
@@ -103,13 +109,13 @@ def compute_correction(
                 a = xi - reference_position[j]
                 b = xk - reference_position[j]
                 if wp.dot(a, b) < -0.01 * wp.length(a) * wp.length(b):
-                    pair_broken[k] = 1
+                    pair_broken[k] = wp.uint8(1)
                     break
     # float64: L multiplies O(1) displacement gradients under rotation, see kernels/stress.py
     m = wp.mat33d(0.0)
     for k in range(start, end):
         j = neighbour_indices[k]
-        if particle_interaction[j] > 0.0 and pair_broken[k] == 0:
+        if particle_interaction[j] > 0.0 and pair_broken[k] == wp.uint8(0):
             m += wp.mat33d(wp.outer(reference_position[j] - xi, pair_gradient[k]))
     m = (m + wp.transpose(m)) * wp.float64(0.5)
     particle_correction[i] = wp.mat33(clamped_inverse_spd(m, wp.float64(eigenvalue_floor)))

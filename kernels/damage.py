@@ -41,21 +41,7 @@ def interaction_factor(damage: int, damage_time: float, time: float, release_tim
 
 @wp.func
 def failure_mode(stress: wp.mat33, sigma_c: float, hb_m: float, hb_s: float):
-    """0 if the tension-positive Cauchy stress [Pa] is inside the 3D Hoek-Brown surface, else 1 or 2.
-
-    Most particles are far from failure: an exact upper bound of the criterion from the
-    invariants (tau_oct = sqrt(2 J2 / 3); the middle principal stress lies within
-    sqrt(J2 / 3) of the mean, so sigma_m2 >= I1 / 3 - sqrt(J2 / 3) / 2) rules them out
-    without the eigen-decomposition.
-    """
-    mean = wp.trace(stress) / 3.0
-    dev = stress - mean * wp.identity(n=3, dtype=float)
-    j2 = 0.5 * wp.ddot(dev, dev)
-    tau = wp.sqrt(2.0 * j2 / 3.0) / sigma_c
-    sm2_min = (-mean - 0.5 * wp.sqrt(j2 / 3.0)) / sigma_c  # compression-positive mean is -mean
-    bound = 4.5 * tau * tau + (3.0 / (2.0 * wp.sqrt(2.0))) * hb_m * tau - hb_m * sm2_min - hb_s
-    if bound < 0.0:
-        return 0
+    """0 if the tension-positive Cauchy stress [Pa] is inside the 3D Hoek-Brown surface, else 1 or 2."""
     # tension-positive eigenvalues t0 >= t1 >= t2 become compression-positive s1 = -t2 >= s2 >= s3 = -t0
     t = principal_values_descending(stress)
     s1 = -t[2]

@@ -37,7 +37,7 @@ def compute_forces(
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
     pair_hourglass_weight: wp.array[float],
-    pair_broken: wp.array[wp.int32],
+    pair_broken: wp.array[wp.uint8],
     reference_position: wp.array[wp.vec3],
     particle_volume: wp.array[float],
     particle_mass: wp.array[float],
@@ -78,7 +78,7 @@ def compute_forces(
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
         f_j = interaction[j]
-        if f_j <= 0.0 or pair_broken[k] != 0:
+        if f_j <= 0.0 or pair_broken[k] != wp.uint8(0):
             continue
         g = pair_gradient[k]
         f_stress += (Ai + pk1_corrected[j]) * g

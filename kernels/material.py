@@ -38,24 +38,33 @@ def cauchy_stress(deformation_gradient: wp.mat33, pk2: wp.mat33):
 
 @wp.func
 def principal_values_descending(sym: wp.mat33):
-    """Eigenvalues of a symmetric 3x3 matrix, sorted v[0] >= v[1] >= v[2]."""
-    Q, d = wp.eig3(sym)
-    a = d[0]
-    b = d[1]
-    c = d[2]
-    if a < b:
-        t = a
-        a = b
-        b = t
-    if b < c:
-        t = b
-        b = c
-        c = t
-    if a < b:
-        t = a
-        a = b
-        b = t
-    return wp.vec3(a, b, c)
+    """Eigenvalues of a symmetric 3x3 matrix, sorted v[0] >= v[1] >= v[2].
+
+    Closed form (Smith 1961, trigonometric solution of the characteristic cubic), several
+    times cheaper than a Jacobi eigen-decomposition. It is evaluated in float64: near two
+    equal eigenvalues (uniaxial and triaxial states) the arccosine loses half the digits,
+    sqrt(eps), which float64 keeps at ~1e-8 of the stress.
+    """
+    a = wp.mat33d(sym)
+    third = wp.float64(1.0 / 3.0)
+    q = wp.trace(a) * third
+    p1 = a[0, 1] * a[0, 1] + a[0, 2] * a[0, 2] + a[1, 2] * a[1, 2]
+    d0 = a[0, 0] - q
+    d1 = a[1, 1] - q
+    d2 = a[2, 2] - q
+    p2 = d0 * d0 + d1 * d1 + d2 * d2 + wp.float64(2.0) * p1
+    if p2 <= wp.float64(1.0e-24) * (q * q + wp.float64(1.0e-300)):
+        qf = float(q)
+        return wp.vec3(qf, qf, qf)  # isotropic
+    p = wp.sqrt(p2 / wp.float64(6.0))
+    B = (a - q * wp.identity(n=3, dtype=wp.float64)) / p
+    r = wp.clamp(wp.float64(0.5) * wp.determinant(B), wp.float64(-1.0), wp.float64(1.0))
+    phi = wp.acos(r) * third
+    two = wp.float64(2.0)
+    e0 = q + two * p * wp.cos(phi)
+    e2 = q + two * p * wp.cos(phi + wp.float64(2.0 * 3.141592653589793 / 3.0))
+    e1 = wp.float64(3.0) * q - e0 - e2
+    return wp.vec3(float(e0), float(e1), float(e2))
 
 
 @wp.func

@@ -31,7 +31,7 @@ def compute_stress(
     neighbour_offsets: wp.array[wp.int32],
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
-    pair_broken: wp.array[wp.int32],
+    pair_broken: wp.array[wp.uint8],
     particle_volume: wp.array[float],
     particle_correction: wp.array[wp.mat33],
     particle_sigma_c: wp.array[float],
@@ -84,7 +84,7 @@ def compute_stress(
     if damage_enabled != 0:
         for k in range(start, end):
             j = neighbour_indices[k]
-            if interaction_in[j] > 0.0 and pair_broken[k] == 0:
+            if interaction_in[j] > 0.0 and pair_broken[k] == wp.uint8(0):
                 h += wp.outer(displacement[j] - ui, pair_gradient[k])
     else:
         for k in range(start, end):
