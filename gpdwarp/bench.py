@@ -181,3 +181,45 @@ def format_report(report: dict) -> str:
         lines.append(f"cost per particle-step at {report['results'][-1]['size']} / at {report['results'][0]['size']}: {per[-1] / per[0]:.2f}")
     lines.append(f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB")
     return "\n".join(lines)
+
+
+GOALS = "Goals of the speed issue, on a 2-core machine (CPU figures), and whether this run meets them"
+
+
+def goals_table(report: dict) -> str:
+    by = {r["size"]: r for r in report["results"]}
+    rows = []
+
+    def add(goal, value, ok):
+        rows.append(f"| {goal} | {value} | {'met' if ok else 'not met'} |")
+
+    if "60k" in by:
+        r = by["60k"]
+        add("fracture step at 60k >= 2.5 M particle-steps/s", f"{r['fracture_particle_steps_per_second'] / 1e6:.2f} M",
+            r["fracture_particle_steps_per_second"] >= 2.5e6)
+        add("fracture step at 60k <= 3x two floor passes", f"{r['fracture_step_over_two_floor_passes']:.2f}x",
+            r["fracture_step_over_two_floor_passes"] <= 3.0)
+        if "speedup_over_numpy" in r:
+            add(">= 10x the NumPy reference (60k)", f"{r['speedup_over_numpy']:.1f}x", r["speedup_over_numpy"] >= 10.0)
+        add("elastic step <= 0.7x fracture step (60k)", f"{r['elastic_over_fracture_step']:.2f}", r["elastic_over_fracture_step"] <= 0.7)
+    if "7.5k" in by and "480k" in by:
+        ratio = (by["480k"]["seconds"]["fracture_step"] / by["480k"]["particles"]) / (
+            by["7.5k"]["seconds"]["fracture_step"] / by["7.5k"]["particles"])
+        add("cost per particle-step at 480k <= 1.3x that at 7.5k", f"{ratio:.2f}x", ratio <= 1.3)
+    worst = max(r["bytes_per_particle"] for r in report["results"])
+    add("<= 1.5 KB per particle, neighbour lists included", f"{worst:.0f} B", worst <= 1536)
+    add(">= 2.5e8 particle-steps/s at 1M particles on an H100/H200", "not measured: no GPU was lent", False)
+    return "\n".join([f"## {GOALS}", "", "| goal | this run | |", "|---|---|---|", *rows, ""])
+
+
+def markdown_report(report: dict, command: str) -> str:
+    return "\n".join([
+        "# Benchmarks", "",
+        f"Produced by `{command}`; the machine: {report['machine']['cpu']}, {report['machine']['platform']}, "
+        f"warp {report['machine']['warp']}, device {report['machine']['device']}. Times are the best of three "
+        "means; ns per pair divide by the neighbour pairs of the model. The fracture step has the damage check and "
+        "particle contact on (as after the first failure); the elastic step neither.", "",
+        "```", format_report(report), "```", "",
+        goals_table(report),
+        "GPU figures are still to be measured: this project's sessions so far had no CUDA device. "
+        "`gpdwarp bench --device cuda:0` runs the same benchmark there.", ""])

@@ -63,6 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     bn.add_argument("--threads", type=int, default=None, help="CPU threads for the pair kernels (default: all cores)")
     bn.add_argument("--repeat", type=int, default=None, help="timed calls per kernel")
     bn.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
+    bn.add_argument("--markdown", type=Path, default=None, help="also write the report and the goals to this file")
     from gpdwarp.render.cli import add_commands
 
     add_commands(sub)
@@ -193,6 +194,10 @@ def cmd_bench(args) -> int:
     print(format_report(report))
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
+    if args.markdown:
+        from gpdwarp.bench import markdown_report
+
+        args.markdown.write_text(markdown_report(report, "gpdwarp bench --markdown docs/benchmarks.md"))
     return 0
 
 
