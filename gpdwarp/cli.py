@@ -33,6 +33,8 @@ def _add_run_args(p, resume: bool = True):
                    help="simulated time between checkpoints (default: the scene's time cap / 20; 0: none)")
     p.add_argument("--force", action="store_true", help="replace an existing run directory")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.add_argument("--render", action="store_true",
+                   help="render the run directory (gpdwarp render) when the run ends, also after a failure")
     if resume:
         p.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                        help="continue an interrupted run from its newest checkpoint, with its recorded parameters")
@@ -123,6 +125,7 @@ def cmd_run(args) -> int:
     try:
         summary = run.execute()
     except SimulationError:
+        _render_after(args, out)
         return EXIT_FAILED_RUN
     except RunInterrupted as exc:
         return exc.exit_code
@@ -131,7 +134,16 @@ def cmd_run(args) -> int:
         for key, value in summary.items():
             if isinstance(value, float):
                 print(f"  {key}: {value:.6g}")
-    return 0
+    return _render_after(args, out)
+
+
+def _render_after(args, out: Path) -> int:
+    """--render: the frames, strip, movie and plots of the run directory, as `gpdwarp render` makes them."""
+    if not getattr(args, "render", False):
+        return 0
+    from gpdwarp.render.cli import run_render
+
+    return run_render(build_parser().parse_args(["render", str(out)]))
 
 
 def cmd_validate(args) -> int:

@@ -293,3 +293,18 @@ def test_fragment_and_nscb_plots(tmp_path):
     written = {p.name for p in P.plots_for_run(tmp_path, tmp_path / "plots")}
     assert written == {"crack_tip.png", "loading_force.png"}
     assert P.crack_tip(t, cols["crack_tip_position"]).axes[0].get_ylabel() == "crack-tip position [mm]"
+
+
+def test_run_with_render_flag_renders_the_run_directory(tmp_path):
+    """`gpdwarp run ... --render` leaves the same outputs `gpdwarp render` makes (strip, movie, plots)."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "rendered"
+    subprocess.run([sys.executable, "-m", "gpdwarp", "run", "ucs-elastic", "--set", "dx=0.005", "--set", "strain_end=0.0001",
+                    "--set", "ramp_time=1e-5", "--out", str(out), "--quiet", "--render", "--frame-every", "5e-5"],
+                   check=True, timeout=600)
+    rendered = out / "render"
+    assert (rendered / "strip.png").stat().st_size > 0
+    assert (rendered / "movie.mp4").stat().st_size > 0
+    assert len(list(rendered.glob("front_frame_*.png"))) >= 2
