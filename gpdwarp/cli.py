@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from pathlib import Path
 
 import warp as wp
@@ -34,7 +36,8 @@ def _add_run_args(p, resume: bool = True):
     p.add_argument("--force", action="store_true", help="replace an existing run directory")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--render", action="store_true",
-                   help="render the run directory (gpdwarp render) when the run ends, also after a failure")
+                   help="render frames while the run writes them (gpdwarp render --follow, a child process); "
+                        "movie, strip and plots when it ends, also after a failure")
     if resume:
         p.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR",
                        help="continue an interrupted run from its newest checkpoint, with its recorded parameters")
@@ -122,28 +125,46 @@ def cmd_run(args) -> int:
         out = args.out or Path("runs") / f"{args.scene}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
         run = Run(scene, out, device=device, dt=args.dt, frame_interval=args.frame_every, force=args.force,
                   quiet=args.quiet, checkpoint_interval=args.checkpoint_every)
+    follower = _start_follower(args, out)
     try:
         summary = run.execute()
     except SimulationError:
-        _render_after(args, out)
+        _wait_follower(follower)
         return EXIT_FAILED_RUN
     except RunInterrupted as exc:
+        _wait_follower(follower)
         return exc.exit_code
+    except BaseException:
+        if follower is not None:
+            follower.terminate()
+        raise
     if not args.quiet:
         print(f"run directory: {out}")
         for key, value in summary.items():
             if isinstance(value, float):
                 print(f"  {key}: {value:.6g}")
-    return _render_after(args, out)
+    return _wait_follower(follower)
 
 
-def _render_after(args, out: Path) -> int:
-    """--render: the frames, strip, movie and plots of the run directory, as `gpdwarp render` makes them."""
+def _start_follower(args, out: Path):
+    """--render: `gpdwarp render OUT --follow` in a child process, rendering frames as the run writes them.
+
+    It stops when this run's summary.json says the run ended (or this process is gone), then
+    makes the movie, strip and plots (gpdwarp/render/live.py).
+    """
     if not getattr(args, "render", False):
-        return 0
-    from gpdwarp.render.cli import run_render
+        return None
+    import subprocess
 
-    return run_render(build_parser().parse_args(["render", str(out)]))
+    cmd = [sys.executable, "-m", "gpdwarp", "render", str(out), "--follow",
+           "--follow-pid", str(os.getpid()), "--follow-since", repr(time.time() - 1.0)]
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL if args.quiet else None)
+
+
+def _wait_follower(follower) -> int:
+    if follower is None:
+        return 0
+    return follower.wait()
 
 
 def cmd_validate(args) -> int:

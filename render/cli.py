@@ -55,6 +55,13 @@ def add_commands(subparsers) -> None:
     p.add_argument("--size", default="800x800", metavar="WxH", help="image size in pixels (default 800x800)")
     p.add_argument("--fps", type=float, default=10.0, help="movie frames per second (default 10)")
     p.add_argument("--out", type=Path, default=None, help="output directory (default RUN_DIR/render)")
+    p.add_argument("--follow", action="store_true",
+                   help="render frames while the run writes them, until it ends (then movie, strip, plots); "
+                        "colours fixed by the material's strengths (gpdwarp/render/live.py)")
+    p.add_argument("--follow-pid", type=int, default=None, metavar="PID",
+                   help="with --follow: also stop once process PID (the run) has gone")
+    p.add_argument("--follow-since", type=float, default=0.0, metavar="UNIX_TIME",
+                   help="with --follow: a summary.json older than this belongs to an earlier run")
     p.set_defaults(func=run_render)
 
 
@@ -79,6 +86,15 @@ def run_render(args) -> int:
         return _error(f"--strip-frames {args.strip_frames} is not accepted; accepted: an integer >= 1")
     if not (args.fps > 0):
         return _error(f"--fps {args.fps} is not accepted; accepted: a positive number")
+    if getattr(args, "follow", False):
+        from gpdwarp.render.live import follow
+
+        written = follow(run_dir, Path(args.out) if args.out is not None else run_dir / "render", views=views,
+                         window_size=size, color=args.color, every=args.every, since=args.follow_since,
+                         pid=args.follow_pid, strip_frames=args.strip_frames, fps=args.fps)
+        n_png = sum(1 for p in written if p.suffix == ".png")
+        print(f"render --follow: {n_png} PNGs in {args.out or run_dir / 'render'}")
+        return 0
     want_all = not (args.frames or args.strip or args.movie or args.plots)
     do_frames = want_all or args.frames or args.movie
     do_strip, do_movie, do_plots = want_all or args.strip, want_all or args.movie, want_all or args.plots

@@ -308,3 +308,55 @@ def test_run_with_render_flag_renders_the_run_directory(tmp_path):
     assert (rendered / "strip.png").stat().st_size > 0
     assert (rendered / "movie.mp4").stat().st_size > 0
     assert len(list(rendered.glob("front_frame_*.png"))) >= 2
+
+
+def test_follow_renders_frames_while_the_run_is_still_running(tiny_run, tmp_path):
+    """`gpdwarp render RUN --follow` renders frames listed while summary.json still says "running",
+    keeps waiting while it does, and finishes (movie, strip, plots) once the run has ended."""
+    import json
+    import shutil
+    import subprocess
+    import sys
+    import time
+
+    run = tmp_path / "live"
+    shutil.copytree(tiny_run, run, ignore=shutil.ignore_patterns("render"))
+    final = (run / "summary.json").read_text()
+    (run / "summary.json").write_text(json.dumps({"status": "running"}))
+    n_frames = len(F.list_frames(run))
+    proc = subprocess.Popen([sys.executable, "-m", "gpdwarp", "render", str(run), "--follow", "--views", "front",
+                             "--size", "96x96", "--follow-since", "0"])
+    try:
+        deadline = time.time() + 300
+        while len(list((run / "render").glob("front_frame_*.png"))) < n_frames and time.time() < deadline:
+            assert proc.poll() is None, "the follower stopped while the run was still running"
+            time.sleep(0.5)
+        assert len(list((run / "render").glob("front_frame_*.png"))) == n_frames
+        time.sleep(2.0)
+        assert proc.poll() is None, "the follower must keep waiting while summary.json says running"
+        assert not (run / "render" / "movie.mp4").exists()
+        (run / "summary.json").write_text(final)  # the run ends
+        assert proc.wait(timeout=300) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert (run / "render" / "movie.mp4").stat().st_size > 0
+    assert (run / "render" / "strip.png").stat().st_size > 0
+
+
+def test_follow_colour_range_is_the_materials_strengths():
+    """Live frames cannot know the run's stress range: they use (-sigma_t, sqrt(s) sigma_c), the
+    Hoek-Brown uniaxial strengths of a particle of Weibull-scale strength. For the Table 1 values
+    (sigma_c = 200 MPa, m = 25, s = 0.86) PHYSICS.md s.3 gives 6.871 and 185.47 MPa; 1e-3
+    relative covers the rounding of the quoted values."""
+    import json
+    import tempfile
+    from pathlib import Path
+
+    from gpdwarp.render.live import material_stress_limits
+
+    with tempfile.TemporaryDirectory() as d:
+        (Path(d) / "config.json").write_text(json.dumps({"material": {"sigma_c": 200e6, "hb_m": 25.0, "hb_s": 0.86}}))
+        lo, hi = material_stress_limits(Path(d))
+    assert lo == pytest.approx(-6.871, rel=1e-3)
+    assert hi == pytest.approx(185.47, rel=1e-3)

@@ -1,0 +1,119 @@
+"""Render a run while it runs: `gpdwarp render RUN_DIR --follow` and `gpdwarp run ... --render`.
+
+The follower polls RUN_DIR/frames.pvd and renders each frame as soon as the run has listed it
+(frames.pvd is rewritten atomically after the frame file, so a listed frame is complete). It
+stops when the run has ended and every listed frame is rendered, then writes the movie from the
+PNGs it made, the strip and the plots, as `gpdwarp render` does after the fact.
+
+A run has ended when its summary.json, written at or after `since` (a Unix time; older files
+belong to an earlier run in the same directory), says anything but "running", or when the
+process `pid` (the run's) no longer exists, so a killed run does not leave the follower waiting.
+
+Colours: the frames must be rendered before the run's stress range is known, so the follower
+fixes the axial-stress colour range from the material in config.json: from minus the uniaxial
+tensile strength (sigma_c / 2)(sqrt(m^2 + 4 s) - m) to the uniaxial compressive strength
+sqrt(s) sigma_c (compression positive), of the Hoek-Brown law at the Weibull scale sigma_c;
+colours saturate about where a particle of that strength fails in uniaxial stress. `gpdwarp render RUN_DIR` afterwards
+re-renders with the range of the recorded stresses.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+from gpdwarp.render import frames as F
+from gpdwarp.render import plots as P
+
+
+def material_stress_limits(run_dir: Path) -> tuple[float, float] | None:
+    """(-uniaxial tensile strength, sigma_c) [MPa] of the run's material, or None if config.json has none."""
+    try:
+        material = json.loads((Path(run_dir) / "config.json").read_text())["material"]
+        sc, m, s = (float(material[k]) for k in ("sigma_c", "hb_m", "hb_s"))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not (sc > 0 and m > 0 and s > 0):
+        return None
+    tensile = 0.5 * sc * (math.sqrt(m * m + 4.0 * s) - m)  # Hoek-Brown: s3 = -sigma_t at s1 = 0
+    return (-tensile / 1.0e6, sc * math.sqrt(s) / 1.0e6)
+
+
+def _run_status(run_dir: Path, since: float) -> str | None:
+    """The status in summary.json if that file was written at or after `since`, else None."""
+    path = Path(run_dir) / "summary.json"
+    try:
+        if path.stat().st_mtime < since:
+            return None
+        return json.loads(path.read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return None  # not there yet, or being replaced
+
+
+def _alive(pid: int | None) -> bool:
+    if pid is None:
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _listed_frames(run_dir: Path) -> list[F.FrameInfo]:
+    try:
+        return F.list_frames(run_dir)
+    except F.RenderInputError:
+        return []  # no frames.pvd yet
+
+
+def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="stress", every: int = 1,
+           since: float = 0.0, pid: int | None = None, poll: float = 0.5, strip_frames: int = 5,
+           fps: float = 10.0) -> list[Path]:
+    """Render frames as the run writes them, then movie, strip and plots; returns the written paths."""
+    run_dir, out = Path(run_dir), Path(out)
+    renderer = None
+    images = {v: [] for v in views}
+    done: set[Path] = set()
+    last = None
+    try:
+        while True:
+            # status first, frames second: every frame written before the run ended is then listed
+            status = _run_status(run_dir, since)
+            ended = (status is not None and status != "running") or not _alive(pid)
+            frames = _listed_frames(run_dir)
+            chosen = [f for i, f in enumerate(frames) if i % every == 0 or (ended and i == len(frames) - 1)]
+            new = [f for f in chosen if f.path not in done]
+            for frame in new:
+                mesh = F.read_frame(frame.path)
+                if renderer is None:
+                    renderer = F.FrameRenderer(mesh, F.run_dx(run_dir, mesh), window_size=window_size, color=color,
+                                               clim=material_stress_limits(run_dir))
+                for view in views:
+                    path = F.frame_png(out, view, frame)
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    F._write_png(path, renderer.render(mesh, view, frame.time))
+                    images[view].append(path)
+                done.add(frame.path)
+                del mesh
+            if frames:
+                last = frames
+            if ended and not new:
+                break
+            if not new:
+                time.sleep(poll)
+    finally:
+        if renderer is not None:
+            renderer.close()
+    written = [p for v in views for p in images[v]]
+    if last:
+        written += F.write_movie(images, out, fps=fps)
+        with F.make_renderer(run_dir, last, window_size=window_size, color=color) as strip_renderer:
+            written.append(F.render_strip(strip_renderer, last, views, out / "strip.png", strip_frames))
+    written += P.plots_for_run(run_dir, out)
+    return written
