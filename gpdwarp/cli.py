@@ -158,13 +158,22 @@ def _start_follower(args, out: Path):
 
     cmd = [sys.executable, "-m", "gpdwarp", "render", str(out), "--follow",
            "--follow-pid", str(os.getpid()), "--follow-since", repr(time.time() - 1.0)]
-    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL if args.quiet else None)
+    # its own session: a Ctrl-C at the terminal interrupts the run, which checkpoints and ends;
+    # the follower then sees the run ended and finishes the movie, strip and plots
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL if args.quiet else None, start_new_session=True)
 
 
 def _wait_follower(follower) -> int:
     if follower is None:
         return 0
-    return follower.wait()
+    try:
+        return follower.wait()
+    except KeyboardInterrupt:  # Ctrl-C while the renders are finished: stop rendering, keep the run
+        follower.terminate()
+        follower.wait()
+        print("render stopped; the run directory is complete, `gpdwarp render` finishes the pictures",
+              file=sys.stderr)
+        return 130
 
 
 def cmd_validate(args) -> int:

@@ -89,9 +89,13 @@ def run_render(args) -> int:
     if getattr(args, "follow", False):
         from gpdwarp.render.live import follow
 
-        written = follow(run_dir, Path(args.out) if args.out is not None else run_dir / "render", views=views,
-                         window_size=size, color=args.color, every=args.every, since=args.follow_since,
-                         pid=args.follow_pid, strip_frames=args.strip_frames, fps=args.fps)
+        try:
+            written = follow(run_dir, Path(args.out) if args.out is not None else run_dir / "render", views=views,
+                             window_size=size, color=args.color, every=args.every, since=args.follow_since,
+                             pid=args.follow_pid, strip_frames=args.strip_frames, fps=args.fps)
+        except KeyboardInterrupt:
+            print("render --follow: stopped; the frames rendered so far are kept", file=sys.stderr)
+            return 130
         n_png = sum(1 for p in written if p.suffix == ".png")
         print(f"render --follow: {n_png} PNGs in {args.out or run_dir / 'render'}")
         return 0
