@@ -360,3 +360,23 @@ def test_follow_colour_range_is_the_materials_strengths():
         lo, hi = material_stress_limits(Path(d))
     assert lo == pytest.approx(-6.871, rel=1e-3)
     assert hi == pytest.approx(185.47, rel=1e-3)
+
+
+def test_follow_stops_when_the_run_process_is_gone(tiny_run, tmp_path):
+    """A run killed outright leaves summary.json at "running": the follower must not wait forever
+    but stop once the run's process (--follow-pid) no longer exists, with what was recorded."""
+    import json
+    import shutil
+    import subprocess
+    import sys
+
+    run = tmp_path / "killed"
+    shutil.copytree(tiny_run, run, ignore=shutil.ignore_patterns("render"))
+    (run / "summary.json").write_text(json.dumps({"status": "running"}))
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # its pid no longer names a live process
+    proc = subprocess.run([sys.executable, "-m", "gpdwarp", "render", str(run), "--follow", "--views", "front",
+                           "--size", "96x96", "--follow-pid", str(gone.pid)], timeout=300)
+    assert proc.returncode == 0
+    assert len(list((run / "render").glob("front_frame_*.png"))) == len(F.list_frames(run))
+    assert (run / "render" / "movie.mp4").stat().st_size > 0
