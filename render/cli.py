@@ -73,8 +73,11 @@ def _error(text: str) -> int:
 def run_render(args) -> int:
     """Carry out `gpdwarp render`; 0 on success, 2 on bad input (the message names the missing thing)."""
     run_dir = Path(args.run_dir)
-    if not run_dir.is_dir():
+    follow_run = getattr(args, "follow", False)
+    if not follow_run and not run_dir.is_dir():  # a followed run may not have made its directory yet
         return _error(f"run directory '{run_dir}' does not exist or is not a directory")
+    if follow_run and run_dir.exists() and not run_dir.is_dir():
+        return _error(f"run directory '{run_dir}' is not a directory")
     try:
         views = parse_views(args.views)
         size = parse_size(args.size)
@@ -86,7 +89,7 @@ def run_render(args) -> int:
         return _error(f"--strip-frames {args.strip_frames} is not accepted; accepted: an integer >= 1")
     if not (args.fps > 0):
         return _error(f"--fps {args.fps} is not accepted; accepted: a positive number")
-    if getattr(args, "follow", False):
+    if follow_run:
         from gpdwarp.render.live import follow
 
         try:

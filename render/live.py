@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -81,6 +82,8 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
     images = {v: [] for v in views}
     done: set[Path] = set()
     last = None
+    if not run_dir.exists():
+        print(f"render --follow: waiting for '{run_dir}' to be written", file=sys.stderr, flush=True)
     try:
         while True:
             # status first, frames second: every frame written before the run ended is then listed
