@@ -66,6 +66,13 @@ def _alive(pid: int | None) -> bool:
     return True
 
 
+def _mtime(path: Path) -> int | None:
+    try:
+        return path.stat().st_mtime_ns
+    except OSError:
+        return None
+
+
 def _listed_frames(run_dir: Path) -> list[F.FrameInfo]:
     try:
         return F.list_frames(run_dir)
@@ -79,8 +86,7 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
     """Render frames as the run writes them, then movie, strip and plots; returns the written paths."""
     run_dir, out = Path(run_dir), Path(out)
     renderer = None
-    images = {v: [] for v in views}
-    done: set[Path] = set()
+    rendered: dict[Path, tuple[int, dict]] = {}  # frame file -> (its mtime when rendered, PNG per view)
     last = None
     if not run_dir.exists():
         print(f"render --follow: waiting for '{run_dir}' to be written", file=sys.stderr, flush=True)
@@ -91,18 +97,21 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
             ended = (status is not None and status != "running") or not _alive(pid)
             frames = _listed_frames(run_dir)
             chosen = [f for i, f in enumerate(frames) if i % every == 0 or (ended and i == len(frames) - 1)]
-            new = [f for f in chosen if f.path not in done]
+            # a frame file rewritten since it was rendered (a --force rerun, a resumed run) is rendered again
+            new = [f for f in chosen if rendered.get(f.path, (None,))[0] != _mtime(f.path)]
             for frame in new:
+                stamp = _mtime(frame.path)
                 mesh = F.read_frame(frame.path)
                 if renderer is None:
                     renderer = F.FrameRenderer(mesh, F.run_dx(run_dir, mesh), window_size=window_size, color=color,
                                                clim=material_stress_limits(run_dir))
+                pngs = {}
                 for view in views:
                     path = F.frame_png(out, view, frame)
                     path.parent.mkdir(parents=True, exist_ok=True)
                     F._write_png(path, renderer.render(mesh, view, frame.time))
-                    images[view].append(path)
-                done.add(frame.path)
+                    pngs[view] = path
+                rendered[frame.path] = (stamp, pngs)
                 del mesh
             if frames:
                 last = frames
@@ -113,6 +122,8 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
     finally:
         if renderer is not None:
             renderer.close()
+    order = [f.path for f in (last or []) if f.path in rendered]
+    images = {v: [rendered[p][1][v] for p in order] for v in views}
     written = [p for v in views for p in images[v]]
     if last:
         written += F.write_movie(images, out, fps=fps)
