@@ -89,23 +89,23 @@ def run_render(args) -> int:
         return _error(f"--strip-frames {args.strip_frames} is not accepted; accepted: an integer >= 1")
     if not (args.fps > 0):
         return _error(f"--fps {args.fps} is not accepted; accepted: a positive number")
+    out = Path(args.out) if args.out is not None else run_dir / "render"
     if follow_run:
         from gpdwarp.render.live import follow
 
         try:
-            written = follow(run_dir, Path(args.out) if args.out is not None else run_dir / "render", views=views,
+            written = follow(run_dir, out, views=views,
                              window_size=size, color=args.color, every=args.every, since=args.follow_since,
                              pid=args.follow_pid, strip_frames=args.strip_frames, fps=args.fps)
         except KeyboardInterrupt:
             print("render --follow: stopped; the frames rendered so far are kept", file=sys.stderr)
             return 130
         n_png = sum(1 for p in written if p.suffix == ".png")
-        print(f"render --follow: {n_png} PNGs in {args.out or run_dir / 'render'}")
+        print(f"render --follow: {n_png} PNGs in {out}")
         return 0
     want_all = not (args.frames or args.strip or args.movie or args.plots)
     do_frames = want_all or args.frames or args.movie
     do_strip, do_movie, do_plots = want_all or args.strip, want_all or args.movie, want_all or args.plots
-    out = Path(args.out) if args.out is not None else run_dir / "render"
 
     from gpdwarp.render import frames as F
     from gpdwarp.render import plots as P
