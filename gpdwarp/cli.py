@@ -11,6 +11,7 @@ from pathlib import Path
 import warp as wp
 
 from gpdwarp.params import ParameterError, load_params_file, parse_assignments, run_option
+from gpdwarp.pool import PoolInterrupted
 
 wp.config.quiet = True  # Warp's start-up banner and module-load lines are not for users
 wp.config.log_level = getattr(wp, "LOG_WARNING", 30)  # warp >= 1.12 has no config.quiet: the banner is an info log
@@ -269,6 +270,10 @@ def main(argv=None) -> int:
     except ParameterError as exc:
         print(f"gpdwarp: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except PoolInterrupted as exc:
+        print(f"gpdwarp: {args.command} {exc}; the running runs wrote checkpoints, complete runs are kept: "
+              "the same command again resumes", file=sys.stderr)
+        return exc.exit_code
 
 
 if __name__ == "__main__":

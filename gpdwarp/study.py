@@ -7,14 +7,14 @@ import csv
 import json
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from multiprocessing import get_context
+from concurrent.futures import as_completed
 from pathlib import Path
 
 import numpy as np
 
 from gpdwarp import paper
 from gpdwarp.params import ParameterError
+from gpdwarp.pool import interruptible_pool
 
 STRAIN_RATE_SPEEDS = (0.06, 0.4, 2.0, 4.0, 8.0, 10.0, 20.0, 30.0, 40.0)
 DIFFERENCE_FLAG = 0.30  # the table marks figures more than 30% from the paper's
@@ -75,7 +75,7 @@ def run_cases(cases: list[dict], out: Path, workers: int, device: str, progress=
         # parallel runs share the cores: one kernel thread each unless the user said otherwise
         if workers > 1:
             os.environ.setdefault("GPDWARP_THREADS", "1")
-        with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=get_context("spawn")) as pool:
+        with interruptible_pool(workers) as pool:
             futures = {pool.submit(_run_case, cases[k], str(out / case_name(cases[k])), device): k for k in todo}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()

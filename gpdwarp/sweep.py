@@ -26,15 +26,15 @@ import os
 import sys
 import tomllib
 import uuid
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
 from gpdwarp import paper
 from gpdwarp.params import ParameterError, parse_assignments
+from gpdwarp.pool import interruptible_pool
 from gpdwarp.study import case_name, completed_summary
 
 # summary.json keys that depend on the machine, not on the physics
@@ -290,7 +290,7 @@ def run_sweep(sweep: Sweep, workers: int = 2, device: str = "cpu", scheduler: st
         threads = 1 if workers > 1 else None  # parallel runs share the cores
         if threads:
             os.environ.setdefault("GPDWARP_THREADS", "1")
-        with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=get_context("spawn")) as pool:
+        with interruptible_pool(workers) as pool:
             futures = {pool.submit(task, sweep.scene, m.params, str(out / m.name), device, kernel_cache,
                                    threads): m for m in todo}
             for fut in as_completed(futures):

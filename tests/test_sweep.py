@@ -182,3 +182,44 @@ def test_interrupted_sweep_resumes_without_redoing_complete_runs(tmp_path):
         assert (cut / name).read_text() == (whole / name).read_text()
     a, b = json.loads((cut / "sweep.json").read_text()), json.loads((whole / "sweep.json").read_text())
     assert json.dumps(a["fits"]) == json.dumps(b["fits"])
+
+
+def test_sigterm_to_a_sweep_stops_its_pool_runs_with_checkpoints(tmp_path):
+    """SIGTERM to the sweep's own process (not its group) must stop the runs in its pool too
+    (gpdwarp/pool.py): each writes a checkpoint and an "interrupted" summary, nothing is left
+    running, no aggregate is written, and the exit code is 128 + 15. Runs at 0.4 and 0.5 m/s
+    take about 20 s at dx = 5 mm: they are caught once each has recorded 50 rows."""
+    out = tmp_path / "out"
+    args = ["sweep", "ucs", "--grid", "speed=0.4,0.5", *SMALL, "--workers", "2", "--quiet", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "gpdwarp", *args], env=env(), start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        running = {}
+        while time.monotonic() < deadline and proc.poll() is None:
+            running = {n: s for n, s in summaries_of(out).items() if s.get("status") == "running"} if out.exists() else {}
+            rows = [len((out / n / "history.csv").read_text().splitlines()) if (out / n / "history.csv").exists() else 0
+                    for n in running]
+            if len(running) == 2 and min(rows) > 50:
+                break
+            time.sleep(0.1)
+        assert len(running) == 2, "the two runs did not start"
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=120) == 128 + signal.SIGTERM
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                os.killpg(proc.pid, 0)  # anything of the sweep's session still there?
+            except ProcessLookupError:
+                break
+            time.sleep(0.2)
+        else:
+            pytest.fail("pool processes still running after the sweep exited")
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    summaries = summaries_of(out)
+    assert sorted(s["status"] for s in summaries.values()) == ["interrupted", "interrupted"], summaries
+    assert all((out / n / s["checkpoint"]).exists() for n, s in summaries.items())
+    assert not (out / "sweep.csv").exists()
