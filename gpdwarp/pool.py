@@ -23,7 +23,6 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from multiprocessing import get_context
 
-
 STOP_TIMEOUT = 60.0  # s
 
 
@@ -60,15 +59,21 @@ def interruptible_pool(workers: int):
             previous[sig] = signal.signal(sig, handler)
     try:
         yield pool
-    except BaseException:
+    except PoolInterrupted as exc:
+        if exc.signum != signal.SIGTERM:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
         pool.shutdown(wait=False, cancel_futures=True)
-        # a run writes its checkpoint within seconds; a pool process that is still there after
-        # STOP_TIMEOUT is stuck, and is killed rather than left behind
+        # a signalled run writes its checkpoint within seconds; a pool process that is still
+        # there after STOP_TIMEOUT is stuck, and is killed rather than left behind
         deadline = time.monotonic() + STOP_TIMEOUT
         for child in multiprocessing.active_children():
             child.join(max(0.0, deadline - time.monotonic()))
             if child.is_alive():
                 child.kill()
+        raise
+    except BaseException:  # an error of the parent: let the running runs finish, start no more
+        pool.shutdown(wait=True, cancel_futures=True)
         raise
     else:
         pool.shutdown(wait=True)
