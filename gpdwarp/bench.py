@@ -44,13 +44,26 @@ def _timeit(fn, device, repeat: int) -> float:
     return best
 
 
-def array_bytes(*objs) -> int:
+def hash_grid_bytes(grid, points: int) -> int:
+    """Memory of a built wp.HashGrid (warp/native/hashgrid.cpp): cell_starts and cell_ends, one
+    int each per cell, and point_cells and point_ids, 2 x 1.5 ints each per point reserved."""
+    cells = grid._dim_x * grid._dim_y * grid._dim_z
+    return 2 * 4 * cells + 2 * 4 * 2 * (points * 3 // 2)
+
+
+def array_bytes(*objs, points: int = 0) -> int:
+    """Bytes of every wp.array and wp.HashGrid held as an attribute of `objs` (each counted once)."""
     seen, total = set(), 0
     for obj in objs:
         for value in vars(obj).values():
-            if isinstance(value, wp.array) and id(value) not in seen:
+            if id(value) in seen:
+                continue
+            if isinstance(value, wp.array):
                 seen.add(id(value))
                 total += value.capacity
+            elif isinstance(value, wp.HashGrid):
+                seen.add(id(value))
+                total += hash_grid_bytes(value, points)
     return total
 
 
@@ -114,7 +127,7 @@ def bench_size(label: str, dx: float, device, threads: int, repeat: int, numpy_r
         "elastic_particle_steps_per_second": n / times["elastic_step"],
         "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
         "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
-        "bytes_per_particle": array_bytes(model, a, b, fracture) / n,
+        "bytes_per_particle": array_bytes(model, a, b, fracture, points=n) / n,
     }
     if numpy_reference:
         from gpdwarp.reference_numpy import NumpyElasticStep

@@ -134,7 +134,6 @@ class Model:
         particle_breakable: 1 where the damage law applies, 0 for particles that never fail.
         neighbour_offsets, neighbour_indices: CSR lists of pairs closer than 2h.
         pair_gradient: V_j grad_i W(X_i - X_j) [1/m] per pair, vec3.
-        pair_hourglass_weight: V_i V_j W(|X_ij|) / |X_ij|^2 [m] per pair.
     """
 
     def __init__(self, material, dx, positions, planes, device, sigma_c, breakable=None, cylinders=(), slits=()):
@@ -175,7 +174,6 @@ class Model:
             self.neighbour_indices = wp.array(indices if len(indices) else np.zeros(1, np.int32), dtype=wp.int32, device=d)
         self.pair_count = int(self.neighbour_offsets.numpy()[-1])
         self.pair_gradient = wp.zeros(max(self.pair_count, 1), dtype=wp.vec3, device=d)
-        self.pair_hourglass_weight = wp.zeros(max(self.pair_count, 1), dtype=float, device=d)
         correction_kernels.launch_pair_gradients(self)
 
         self.planes = list(planes)

@@ -14,7 +14,7 @@ damage gives a bounded L instead of a singular one.
 
 import warp as wp
 
-from gpdwarp.kernels.sph import kernel_gradient, wendland_c2
+from gpdwarp.kernels.sph import kernel_gradient
 
 wp.set_module_options({"enable_backward": False})
 
@@ -30,18 +30,14 @@ def compute_pair_gradients(
     smoothing_length: float,
     # outputs
     pair_gradient: wp.array[wp.vec3],
-    pair_hourglass_weight: wp.array[float],
 ):
-    """For the k-th pair (i, j): pair_gradient = V_j grad_i W(X_i - X_j) [1/m] and the
-    hourglass weight V_i V_j W(|X_ij|) / |X_ij|^2 [m] of kernels/forces.py."""
+    """For the k-th pair (i, j): pair_gradient = V_j grad_i W(X_i - X_j) [1/m]."""
     i = wp.tid()
     xi = reference_position[i]
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
         X_ij = xi - reference_position[j]
         pair_gradient[k] = particle_volume[j] * kernel_gradient(X_ij, smoothing_length)
-        R2 = wp.dot(X_ij, X_ij)
-        pair_hourglass_weight[k] = particle_volume[i] * particle_volume[j] * wendland_c2(wp.sqrt(R2), smoothing_length) / R2
 
 
 @wp.func
@@ -132,7 +128,7 @@ def launch_pair_gradients(model):
             model.neighbour_indices,
             model.smoothing_length,
         ],
-        outputs=[model.pair_gradient, model.pair_hourglass_weight],
+        outputs=[model.pair_gradient],
         device=model.device,
     )
 

@@ -21,11 +21,18 @@ Monaghan artificial viscosity (Monaghan 1992), for approaching pairs only:
 
 Only bonded pairs (both interaction factors f > 0) interact here, the hourglass
 penalty scaled by f_i f_j; fully released particles meet others through contact only.
+
+W(|X_ij|) and |grad W(|X_ij|)| are evaluated here from the reference distance (one
+polynomial for both) rather than stored per pair. A stored per-pair weight costs 4 B x ~54
+neighbours = 216 B per particle; the polynomial and its square root cost about 10% of this
+kernel's time (its row in `gpdwarp bench`, run before and after the change), a trade made
+for the memory goal of docs/benchmarks.md.
 """
 
 import warp as wp
 
 from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.sph import wendland_c2_value_and_derivative
 
 wp.set_module_options({"enable_backward": False})
 
@@ -36,7 +43,6 @@ def compute_forces(
     neighbour_offsets: wp.array[wp.int32],
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
-    pair_hourglass_weight: wp.array[float],
     pair_broken: wp.array[wp.uint8],
     reference_position: wp.array[wp.vec3],
     particle_volume: wp.array[float],
@@ -88,16 +94,21 @@ def compute_forces(
         if r < 1.0e-6 * h:
             continue
         e = x_ij / r
+        R = wp.length(X_ij)
+        # W(R) [1/m^3] and dW/dR [1/m^4] at the reference distance
+        w = wendland_c2_value_and_derivative(R, h)
         if hourglass_alpha > 0.0:
             delta = wp.dot((Fi + deformation_gradient[j]) * X_ij - 2.0 * x_ij, e)
-            f += (hg_scale * pair_hourglass_weight[k] * delta * f_j) * e
+            # V_i V_j W(|X_ij|) / |X_ij|^2 [m]
+            weight = Vi * particle_volume[j] * w[0] / (R * R)
+            f += (hg_scale * weight * delta * f_j) * e
         if viscosity_alpha > 0.0 or viscosity_beta > 0.0:
             vr = wp.dot(vi - velocity[j], x_ij)
             if vr < 0.0:
                 mu = h * vr / (r * r + 0.01 * h * h)
                 pi = (-viscosity_alpha * sound_speed * mu + viscosity_beta * mu * mu) / density
-                # |grad_i W| at the reference distance is |pair_gradient| / V_j; direction current
-                dw = wp.length(g) / particle_volume[j]
+                # |grad_i W| at the reference distance; direction current
+                dw = -w[1]
                 f_visc += (mi * particle_mass[j] * pi * dw) * e
     force[i] = Vi * f_stress + f + f_visc
     viscous_power[i] = wp.dot(f_visc, vi)
@@ -112,7 +123,6 @@ def launch_forces(model, solver, state, force_out):
             model.neighbour_offsets,
             model.neighbour_indices,
             model.pair_gradient,
-            model.pair_hourglass_weight,
             solver.pair_broken,
             model.particle_reference_position,
             model.particle_volume,
