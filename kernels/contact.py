@@ -10,6 +10,8 @@ per-particle normal forces are kept so that the reaction is summed in a fixed or
 
 import warp as wp
 
+from gpdwarp.kernels.launch import launch_split
+
 wp.set_module_options({"enable_backward": False})
 
 
@@ -127,6 +129,7 @@ def compute_current_positions(
 
 @wp.kernel
 def apply_particle_contact(
+    particle_offset: int,
     grid: wp.uint64,
     reference_position: wp.array[wp.vec3],
     position: wp.array[wp.vec3],
@@ -137,7 +140,7 @@ def apply_particle_contact(
     # outputs
     force: wp.array[wp.vec3],
 ):
-    i = wp.tid()
+    i = wp.tid() + particle_offset
     xi = position[i]
     Xi = reference_position[i]
     di = damage[i]
@@ -173,9 +176,11 @@ def launch_particle_contact(model, solver, state):
         device=d,
     )
     solver.contact_grid.build(solver.particle_position, model.contact_distance)
-    wp.launch(
+    # a gather over each particle's own candidates, writing only its force: split over threads
+    launch_split(
         apply_particle_contact,
-        dim=model.particle_count,
+        model,
+        solver.threads,
         inputs=[
             solver.contact_grid.id,
             model.particle_reference_position,
@@ -186,7 +191,6 @@ def launch_particle_contact(model, solver, state):
             model.contact_stiffness,
         ],
         outputs=[state.particle_force],
-        device=d,
     )
 
 

@@ -59,6 +59,7 @@ def compute_forces(
     hourglass_alpha: float,
     viscosity_alpha: float,
     viscosity_beta: float,
+    damage_enabled: int,
     # outputs
     force: wp.array[wp.vec3],
     viscous_power: wp.array[float],
@@ -83,9 +84,12 @@ def compute_forces(
     hg_scale = 0.5 * hourglass_alpha * youngs_modulus * f_i
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
-        f_j = interaction[j]
-        if f_j <= 0.0 or pair_broken[k] != wp.uint8(0):
-            continue
+        f_j = float(1.0)
+        if damage_enabled != 0:
+            # a scene without damage reads neither array
+            f_j = interaction[j]
+            if f_j <= 0.0 or pair_broken[k] != wp.uint8(0):
+                continue
         g = pair_gradient[k]
         f_stress += (Ai + pk1_corrected[j]) * g
         X_ij = Xi - reference_position[j]
@@ -139,6 +143,7 @@ def launch_forces(model, solver, state, force_out):
             solver.hourglass_alpha,
             solver.viscosity_alpha,
             solver.viscosity_beta,
+            int(solver.damage_enabled),
         ],
         outputs=[force_out, solver.particle_viscous_power],
     )
