@@ -32,18 +32,6 @@ def layer_mean_displacement(host: dict, mask: np.ndarray, axis: int) -> float:
     return float(np.mean(host["particle_displacement"][mask, axis], dtype=np.float64))
 
 
-def interaction_factor_host(damage: np.ndarray, damage_time: np.ndarray, time: float,
-                            release_time: float) -> np.ndarray:
-    """kernels/damage.py interaction_factor on the host: 1 intact, falling to 0 over release_time after failure."""
-    f = np.ones(damage.shape, dtype=np.float64)
-    failed = damage != 0
-    if release_time <= 0.0:
-        f[failed] = 0.0
-    else:
-        f[failed] = np.clip(1.0 - (time - damage_time[failed].astype(np.float64)) / release_time, 0.0, 1.0)
-    return f
-
-
 def reference_pairs(model) -> tuple[np.ndarray, np.ndarray]:
     """(owner, neighbour) index arrays of every reference pair (CSR expanded), host side."""
     off = model.neighbour_offsets.numpy()
@@ -101,51 +89,40 @@ CONTACT_ENERGY_EVERY = 5
 class EnergyLedger:
     """The energy balance of a run, read off host copies of the state at every record.
 
-        kinetic + strain + contact + viscous dissipation + damage dissipation = initial energy + external work
+        kinetic + strain + contact + viscous dissipation + damage dissipation
+            = initial energy + external work + re-forming energy
 
-    Damage dissipation is estimated on the host: a particle that fails holds a strain energy
-    psi_f V (read at the first record that sees it damaged, divided by its interaction
-    factor f, or, if its release is already complete, its strain energy at the last record
-    where it was intact); as f falls from 1 to 0 the share (1 - f) psi_f V of it counts as
-    released. The estimate misses the change of the neighbours' strain energy when a failed
-    particle leaves their correction matrices, and the work of the hourglass forces, which
-    have no stored energy: that is what the balance error holds besides time integration.
+    Damage dissipation is booked per particle on the step path (State.particle_damage_dissipation,
+    kernels/stress.py): while a failed particle's interaction factor f falls, the strain energy
+    psi V (1 - f) it no longer holds is dissipated, step by step. The re-forming energy is the
+    jump of the intact neighbours' strain energy when a failed particle leaves their correction
+    matrices at fixed displacement (State.particle_reform_energy, also booked on the step path):
+    a numerical source, reported as `reform_energy` so that it is seen, not hidden in the error.
+    Not booked: the work of the hourglass forces, which have no stored energy, and re-forming in
+    particles that are themselves part-way through their release. That and time integration is
+    what the balance error holds.
 
-    energy_balance_error = (tracked - initial - external work) / (initial + external work),
-    positive when the scheme created energy. It is 0 while nothing has been put in.
+    energy_balance_error = (tracked - initial - external work - re-forming energy)
+    / (initial + external work), positive when the scheme created energy. It is 0 while nothing
+    has been put in.
     """
 
-    def __init__(self, model, release_time: float):
+    def __init__(self, model):
         self.model = model
-        self.release_time = float(release_time)
-        n = model.particle_count
-        self.seen_failed = np.zeros(n, dtype=bool)
-        self.failure_energy = np.zeros(n, dtype=np.float64)
-        self.last_intact_energy = np.zeros(n, dtype=np.float64)
         self.initial_energy: float | None = None
         self.supplied = 0.0  # initial energy + external work at the last measure [J]
         self.records = 0
         self.pair_contact = 0.0
         self._pairs = None
 
-    ARRAYS = ("seen_failed", "failure_energy", "last_intact_energy")
+    ARRAYS = ()
 
     def measure(self, host: dict, time: float, energy: dict, particle_contact: bool = False) -> dict:
         """Damage dissipation, particle and cylinder contact energies and the balance error at `time`.
 
         energy: the terms of energies(); particle_contact: the solver's particle contact is on.
         """
-        damage = host["particle_damage"]
-        strain = host["particle_strain_energy"].astype(np.float64)
-        f = interaction_factor_host(damage, host["particle_damage_time"], time, self.release_time)
-        new = (damage != 0) & ~self.seen_failed
-        if new.any():
-            self.failure_energy[new] = np.where(f[new] > 0.0, strain[new] / np.maximum(f[new], 1e-30),
-                                                self.last_intact_energy[new])
-            self.seen_failed |= new
-        intact = damage == 0
-        self.last_intact_energy[intact] = strain[intact]
-        damage_dissipation = float(np.sum(self.failure_energy[self.seen_failed] * (1.0 - f[self.seen_failed])))
+        damage_dissipation = float(np.sum(host["particle_damage_dissipation"], dtype=np.float64))
         if not particle_contact:
             self.pair_contact = 0.0
         elif self.records % CONTACT_ENERGY_EVERY == 0:
@@ -157,11 +134,13 @@ class EnergyLedger:
         cylinder_contact = cylinder_contact_energy(self.model, host)
         tracked = (energy["kinetic_energy"] + energy["strain_energy"] + energy["contact_energy"]
                    + energy["viscous_dissipation"] + damage_dissipation + pair_contact + cylinder_contact)
+        reform = float(np.sum(host["particle_reform_energy"], dtype=np.float64))
         if self.initial_energy is None:
-            self.initial_energy = tracked - energy["external_work"]
+            self.initial_energy = tracked - energy["external_work"] - reform
         supplied = self.supplied = self.initial_energy + energy["external_work"]
-        excess = tracked - supplied
+        excess = tracked - supplied - reform
         return {
+            "reform_energy": reform,
             "damage_dissipation": damage_dissipation,
             "particle_contact_energy": pair_contact,
             "cylinder_contact_energy": cylinder_contact,

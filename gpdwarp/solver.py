@@ -95,6 +95,8 @@ class GPDSolver:
         # history, rebuilt from it on restart
         self.pair_broken = wp.zeros(max(model.pair_count, 1), dtype=wp.uint8, device=d)
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
+        # V psi of the particles about to be re-formed, before it (kernels/stress.py); -1: none
+        self.particle_energy_before_reform = wp.full(n if self.damage_enabled else 1, -1.0, dtype=float, device=d)
         self.contact_active = False
         if self.contact_enabled:
             self.particle_position = wp.zeros(n, dtype=wp.vec3, device=d)
@@ -119,7 +121,12 @@ class GPDSolver:
         correction_kernels.launch_correction(m, self)
         # the stress kernel reads the damage of every neighbour: it must not read the arrays it writes
         before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
-                                 particle_damage_time=wp.clone(state.particle_damage_time))
+                                 particle_damage_time=wp.clone(state.particle_damage_time),
+                                 particle_reform_energy=wp.clone(state.particle_reform_energy),
+                                 particle_strain_energy=wp.clone(state.particle_strain_energy),
+                                 particle_damage_dissipation=wp.clone(state.particle_damage_dissipation))
+        # forces at a given state re-form to what the state implies: nothing to book
+        self.particle_energy_before_reform.fill_(-1.0)
         stress_kernels.launch_stress(m, self, before, state, state.time, 0.0)
         force_kernels.launch_forces(m, self, state, state.particle_force)
         contact_kernels.launch_plane_contact(m, state, state.time, 0.0)
@@ -141,6 +148,8 @@ class GPDSolver:
         t_new = state_in.time + dt
         integrate_kernels.launch_kick_drift(m, state_in, state_out, dt)
         if self.damage_enabled:
+            # strain energy of the particles whose correction this step re-forms, before it
+            stress_kernels.launch_energy_before_reform(m, self, state_in, state_out)
             damage_kernels.launch_interaction_factor(m, self, state_in, t_new)
         correction_kernels.launch_correction(m, self)
         stress_kernels.launch_stress(m, self, state_in, state_out, t_new, dt)

@@ -20,6 +20,11 @@ class State:
         particle_damage_time: time of failure [s], -1 while intact, float.
         particle_viscous_dissipation: energy dissipated by artificial viscosity [J], float, cumulative.
         particle_external_work: work done on the particle by rigid planes [J], float, cumulative.
+        particle_damage_dissipation: strain energy [J] the particle's traction release has
+            dissipated since it failed (kernels/stress.py), float, cumulative.
+        particle_reform_energy: strain energy [J] added to the particle, while intact, when its
+            correction matrix was re-formed over fewer pairs (a neighbour released or a pair cut)
+            at fixed displacement; numerical, no force did work for it. float, cumulative.
         plane_force: normal force [N] of plane k on particle i, shape [particle_count, plane_count].
         cylinder_force: force [N] (normal and friction) of rigid cylinder k on particle i, vec3,
             shape [particle_count, cylinder_count]; its work goes into particle_external_work.
@@ -38,6 +43,8 @@ class State:
         self.particle_damage_time = wp.full(n, -1.0, dtype=float, device=device)
         self.particle_viscous_dissipation = wp.zeros(n, dtype=float, device=device)
         self.particle_external_work = wp.zeros(n, dtype=float, device=device)
+        self.particle_reform_energy = wp.zeros(n, dtype=float, device=device)
+        self.particle_damage_dissipation = wp.zeros(n, dtype=float, device=device)
         self.plane_force = wp.zeros((n, max(plane_count, 1)), dtype=float, device=device)
         # no per-particle storage for a kind of rigid body the model does not have
         self.cylinder_force = wp.zeros((n if cylinder_count else 1, max(cylinder_count, 1)), dtype=wp.vec3, device=device)
@@ -57,6 +64,8 @@ class State:
         "particle_damage_time",
         "particle_viscous_dissipation",
         "particle_external_work",
+        "particle_reform_energy",
+        "particle_damage_dissipation",
         "plane_force",
         "cylinder_force",
     )

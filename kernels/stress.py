@@ -25,6 +25,63 @@ from gpdwarp.kernels.material import (
 wp.set_module_options({"enable_backward": False})
 
 
+@wp.func
+def bonded_gradient_sum(
+    i: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    damage_enabled: int,
+):
+    """sum_j (u_j - u_i) (x) V_j grad_i W_ij over the bonded pairs of i (all pairs without damage)."""
+    ui = displacement[i]
+    h = wp.mat33(0.0)
+    if damage_enabled != 0:
+        for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+            j = neighbour_indices[k]
+            if interaction[j] > 0.0 and pair_broken[k] == wp.uint8(0):
+                h += wp.outer(displacement[j] - ui, pair_gradient[k])
+    else:
+        for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+            h += wp.outer(displacement[neighbour_indices[k]] - ui, pair_gradient[k])
+    return h
+
+
+@wp.kernel
+def compute_energy_before_reform(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    displacement: wp.array[wp.vec3],
+    damage: wp.array[wp.int32],
+    interaction: wp.array[float],
+    particle_dirty: wp.array[wp.int32],
+    lame_lambda: float,
+    shear_modulus: float,
+    # outputs
+    energy_before: wp.array[float],
+):
+    """V psi of each intact particle whose correction is about to be re-formed, with the pairs,
+    interaction factors and correction of the previous step at this step's displacement; -1
+    elsewhere. compute_stress books the difference to the re-formed value."""
+    i = wp.tid() + particle_offset
+    energy_before[i] = -1.0
+    if particle_dirty[i] == 0 or damage[i] != 0 or interaction[i] <= 0.0:
+        return
+    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken,
+                            displacement, interaction, 1)
+    E = wp.mat33(green_lagrange_strain(wp.mat33d(h * particle_correction[i])))
+    S = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
+    energy_before[i] = 0.5 * wp.ddot(S, E) * particle_volume[i]
+
+
 @wp.kernel
 def compute_stress(
     particle_offset: int,
@@ -40,6 +97,10 @@ def compute_stress(
     damage_in: wp.array[wp.int32],
     damage_time_in: wp.array[float],
     interaction_in: wp.array[float],
+    energy_before_reform: wp.array[float],
+    reform_energy_in: wp.array[float],
+    strain_energy_in: wp.array[float],
+    damage_dissipation_in: wp.array[float],
     lame_lambda: float,
     shear_modulus: float,
     hb_m: float,
@@ -58,9 +119,18 @@ def compute_stress(
     interaction_out: wp.array[float],
     particle_dirty: wp.array[wp.int32],
     damage_counter: wp.array[wp.int32],
+    reform_energy_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
 ):
     i = wp.tid() + particle_offset
     d_in = damage_in[i]
+    reform = float(0.0)
+    dissipated = float(0.0)
+    if damage_enabled != 0:
+        reform = reform_energy_in[i]
+        reform_energy_out[i] = reform
+        dissipated = damage_dissipation_in[i]
+        damage_dissipation_out[i] = dissipated
     t_fail = damage_time_in[i]
     damage_out[i] = d_in
     damage_time_out[i] = t_fail
@@ -73,22 +143,17 @@ def compute_stress(
         for k in range(start, end):
             particle_dirty[neighbour_indices[k]] = 1
     if f_i <= 0.0:
+        if damage_enabled != 0 and d_in != 0 and interaction_factor(d_in, t_fail, time - dt, release_time) > 0.0:
+            # the release completes in this step: what the particle still held is dissipated
+            damage_dissipation_out[i] = dissipated + strain_energy_in[i]
         interaction_out[i] = 0.0
         deformation_gradient[i] = wp.identity(n=3, dtype=float)
         stress[i] = wp.mat33(0.0)
         pk1_corrected[i] = wp.mat33(0.0)
         strain_energy[i] = 0.0
         return
-    ui = displacement[i]
-    h = wp.mat33(0.0)
-    if damage_enabled != 0:
-        for k in range(start, end):
-            j = neighbour_indices[k]
-            if interaction_in[j] > 0.0 and pair_broken[k] == wp.uint8(0):
-                h += wp.outer(displacement[j] - ui, pair_gradient[k])
-    else:
-        for k in range(start, end):
-            h += wp.outer(displacement[neighbour_indices[k]] - ui, pair_gradient[k])
+    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken,
+                            displacement, interaction_in, damage_enabled)
     L = particle_correction[i]
     grad_u = h * L
     # Green-Lagrange strain in float64: under a large rotation grad u has O(1) entries that
@@ -114,7 +179,19 @@ def compute_stress(
     interaction_out[i] = f_i
     stress[i] = f_i * sigma
     pk1_corrected[i] = f_i * (F * S * L)
-    strain_energy[i] = f_i * 0.5 * wp.ddot(S, E) * particle_volume[i]
+    psi_V = 0.5 * wp.ddot(S, E) * particle_volume[i]
+    energy = f_i * psi_V
+    strain_energy[i] = energy
+    if damage_out[i] != 0:
+        # d(f psi V) = f d(psi V) + psi V df: the first is the work of the (f-scaled) forces, the
+        # second, over the step, the energy the release dissipates (all of it at once for an
+        # instantaneous release)
+        f_before = interaction_factor(d_in, t_fail, time - dt, release_time)
+        damage_dissipation_out[i] = dissipated + psi_V * (f_before - f_i)
+    if damage_enabled != 0 and damage_out[i] == 0 and energy_before_reform[i] >= 0.0:
+        # the strain energy the re-formed correction adds at fixed displacement: numerical, no
+        # force did work for it; the ledger books it (gpdwarp/measure.py)
+        reform_energy_out[i] = reform + energy - energy_before_reform[i]
 
 
 def launch_stress(model, solver, state_in, state_out, time, dt):
@@ -135,6 +212,10 @@ def launch_stress(model, solver, state_in, state_out, time, dt):
             state_in.particle_damage,
             state_in.particle_damage_time,
             solver.particle_interaction,
+            solver.particle_energy_before_reform,
+            state_in.particle_reform_energy,
+            state_in.particle_strain_energy,
+            state_in.particle_damage_dissipation,
             model.material.lame_lambda,
             model.material.shear_modulus,
             model.material.hb_m,
@@ -154,5 +235,31 @@ def launch_stress(model, solver, state_in, state_out, time, dt):
             solver.particle_interaction_out,
             solver.particle_dirty,
             solver.damage_counter,
+            state_out.particle_reform_energy,
+            state_out.particle_damage_dissipation,
         ],
+    )
+
+
+def launch_energy_before_reform(model, solver, state_in, state_out):
+    """Before the step's interaction factors and corrections change: see compute_energy_before_reform."""
+    launch_split(
+        compute_energy_before_reform,
+        model,
+        solver.threads,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            solver.pair_broken,
+            model.particle_volume,
+            solver.particle_correction,
+            state_out.particle_displacement,
+            state_in.particle_damage,
+            solver.particle_interaction,
+            solver.particle_dirty,
+            model.material.lame_lambda,
+            model.material.shear_modulus,
+        ],
+        outputs=[solver.particle_energy_before_reform],
     )

@@ -85,3 +85,22 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
     last = meshio.read(frames[-1])
     assert {"damage_mode", "damage_time", "fragment_id", "sigma_c"} <= set(last.point_data)
     assert np.isfinite(last.point_data["stress"]).all()
+
+
+# Energy bookkeeping of a fracture run: kinetic + strain + contact + viscous + damage dissipation
+# against the initial energy, the platens' work and the (numerical) re-forming energy, all booked
+# per particle on the step path (gpdwarp/measure.py: EnergyLedger). What is left is the hourglass
+# forces' work (no stored energy) and time integration through the failure cascade.
+# Measured over these 15 runs (largest |error| per case): homogeneous 0.066, omega 5 0.031,
+# omega 20 0.043, 0.4 m/s 0.036, 20 m/s 0.030, all of it energy lost during the failure cascade
+# (at dx = 2 mm the 2 m/s run loses 1.7%: it shrinks with resolution). The bound is above these
+# with room for a change of seeds; a term missing or counted twice moves the balance by far more
+# (the damage dissipation alone is about 60% of the platens' work in these runs).
+ENERGY_BALANCE_BOUND = 0.08
+
+
+def test_fracture_runs_balance_their_energy(runs):
+    worst = {k: max(max(abs(r["energy_balance_error_min"]), abs(r["energy_balance_error_max"])) for r in rs)
+             for k, rs in runs.items()}
+    print("largest |energy balance error| per case:", {k: f"{v:.4f}" for k, v in worst.items()})
+    assert max(worst.values()) < ENERGY_BALANCE_BOUND

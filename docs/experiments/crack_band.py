@@ -10,7 +10,8 @@ Green strain and k0 that strain when it failed,
 which is linear softening dissipating G_f per unit crack area in a band one particle wide
 (Bazant and Oh 1983). sigma_t,i is the particle's Hoek-Brown uniaxial tensile strength, and
 G_f = K_IC^2 / E = 70 J/m^2 for K_IC = 1.5 MPa m^0.5 (a mid-range rock value) and E = 32 GPa.
-The host energy ledger assumes the timed release, so the energy guard is switched off here.
+The patched stress kernel books no damage dissipation (kernels/stress.py does), so the energy
+guard is switched off here.
 "Damaged" counts every particle that has met the criterion, softened or not, so the fragment
 count (intact particles only) is not meaningful under this law.
 
