@@ -6,7 +6,8 @@ import numpy as np
 
 
 def energies(model, host: dict) -> dict:
-    """Energy terms [J]: kinetic, strain, plane-contact (penalty springs), viscous dissipation, external work."""
+    """Energy terms [J]: kinetic, strain, plane-contact (penalty springs), viscous and hourglass
+    dissipation, external work."""
     m = model.particle_mass_host
     v = host["particle_velocity"]
     kinetic = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", v, v)))
@@ -18,6 +19,7 @@ def energies(model, host: dict) -> dict:
         "strain_energy": strain,
         "contact_energy": contact,
         "viscous_dissipation": float(np.sum(host["particle_viscous_dissipation"], dtype=np.float64)),
+        "hourglass_dissipation": float(np.sum(host["particle_hourglass_work"], dtype=np.float64)),
         "external_work": float(np.sum(host["particle_external_work"], dtype=np.float64)),
     }
 
@@ -89,18 +91,18 @@ CONTACT_ENERGY_EVERY = 5
 class EnergyLedger:
     """The energy balance of a run, read off host copies of the state at every record.
 
-        kinetic + strain + contact + viscous dissipation + damage dissipation
+        kinetic + strain + contact + viscous, hourglass and damage dissipation
             = initial energy + external work + re-forming energy
 
     Damage dissipation is booked per particle on the step path (State.particle_damage_dissipation,
     kernels/stress.py): while a failed particle's interaction factor f falls, the strain energy
     psi V (1 - f) it no longer holds is dissipated, step by step. The re-forming energy is the
-    jump of the intact neighbours' strain energy when a failed particle leaves their correction
-    matrices at fixed displacement (State.particle_reform_energy, also booked on the step path):
+    jump of the neighbours' strain energy (f psi V, f held) when a failed particle leaves their
+    correction matrices at fixed displacement (State.particle_reform_energy, also booked on the step path):
     a numerical source, reported as `reform_energy` so that it is seen, not hidden in the error.
-    Not booked: the work of the hourglass forces, which have no stored energy, and re-forming in
-    particles that are themselves part-way through their release. That and time integration is
-    what the balance error holds.
+    The hourglass forces, which have no stored energy, are booked by their work
+    (`hourglass_dissipation`, State.particle_hourglass_work). What the balance error holds is
+    time integration (it shrinks with dt) and the host-side particle-contact estimate.
 
     energy_balance_error = (tracked - initial - external work - re-forming energy)
     / (initial + external work), positive when the scheme created energy. It is 0 while nothing
@@ -133,7 +135,8 @@ class EnergyLedger:
         pair_contact = self.pair_contact
         cylinder_contact = cylinder_contact_energy(self.model, host)
         tracked = (energy["kinetic_energy"] + energy["strain_energy"] + energy["contact_energy"]
-                   + energy["viscous_dissipation"] + damage_dissipation + pair_contact + cylinder_contact)
+                   + energy["viscous_dissipation"] + energy["hourglass_dissipation"]
+                   + damage_dissipation + pair_contact + cylinder_contact)
         reform = float(np.sum(host["particle_reform_energy"], dtype=np.float64))
         if self.initial_energy is None:
             self.initial_energy = tracked - energy["external_work"] - reform

@@ -494,7 +494,8 @@ class Run:
         row.update(self.scene.measure(self.model, host, time))
         missing = [
             k
-            for k in ("kinetic_energy", "strain_energy", "contact_energy", "viscous_dissipation", "external_work")
+            for k in ("kinetic_energy", "strain_energy", "contact_energy", "viscous_dissipation", "hourglass_dissipation",
+                      "external_work")
             if k not in row
         ]
         if missing:

@@ -87,6 +87,7 @@ class GPDSolver:
         self.particle_dirty = wp.ones(n, dtype=wp.int32, device=d)
         self.particle_pk1_corrected = wp.zeros(n, dtype=wp.mat33, device=d)
         self.particle_viscous_power = wp.zeros(n, dtype=float, device=d)
+        self.particle_hourglass_power = wp.zeros(n, dtype=float, device=d)
         # interaction factor f per particle: at the step's time (read by the pair sums) and
         # after this step's failures (read by the force kernel); ones while damage is off
         self.particle_interaction = wp.ones(n, dtype=float, device=d)
@@ -149,7 +150,7 @@ class GPDSolver:
         integrate_kernels.launch_kick_drift(m, state_in, state_out, dt)
         if self.damage_enabled:
             # strain energy of the particles whose correction this step re-forms, before it
-            stress_kernels.launch_energy_before_reform(m, self, state_in, state_out)
+            stress_kernels.launch_energy_before_reform(m, self, state_in, state_out, t_new)
             damage_kernels.launch_interaction_factor(m, self, state_in, t_new)
         correction_kernels.launch_correction(m, self)
         stress_kernels.launch_stress(m, self, state_in, state_out, t_new, dt)

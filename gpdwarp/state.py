@@ -19,6 +19,8 @@ class State:
         particle_damage: 0 intact, 1 failed in tension, 2 failed in shear, int32.
         particle_damage_time: time of failure [s], -1 while intact, float.
         particle_viscous_dissipation: energy dissipated by artificial viscosity [J], float, cumulative.
+        particle_hourglass_work: energy [J] taken out by the hourglass forces (kernels/forces.py),
+            which have no stored energy: minus their work, cumulative; it may have either sign.
         particle_external_work: work done on the particle by rigid planes [J], float, cumulative.
         particle_damage_dissipation: strain energy [J] the particle's traction release has
             dissipated since it failed (kernels/stress.py), float, cumulative.
@@ -43,6 +45,7 @@ class State:
         self.particle_damage_time = wp.full(n, -1.0, dtype=float, device=device)
         self.particle_viscous_dissipation = wp.zeros(n, dtype=float, device=device)
         self.particle_external_work = wp.zeros(n, dtype=float, device=device)
+        self.particle_hourglass_work = wp.zeros(n, dtype=float, device=device)
         self.particle_reform_energy = wp.zeros(n, dtype=float, device=device)
         self.particle_damage_dissipation = wp.zeros(n, dtype=float, device=device)
         self.plane_force = wp.zeros((n, max(plane_count, 1)), dtype=float, device=device)
@@ -64,6 +67,7 @@ class State:
         "particle_damage_time",
         "particle_viscous_dissipation",
         "particle_external_work",
+        "particle_hourglass_work",
         "particle_reform_energy",
         "particle_damage_dissipation",
         "plane_force",

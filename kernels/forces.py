@@ -63,6 +63,7 @@ def compute_forces(
     # outputs
     force: wp.array[wp.vec3],
     viscous_power: wp.array[float],
+    hourglass_power: wp.array[float],
 ):
     i = wp.tid() + particle_offset
     f = wp.vec3(0.0)
@@ -70,6 +71,7 @@ def compute_forces(
     if f_i <= 0.0:
         force[i] = f
         viscous_power[i] = 0.0
+        hourglass_power[i] = 0.0
         return
     h = smoothing_length
     Xi = reference_position[i]
@@ -116,6 +118,7 @@ def compute_forces(
                 f_visc += (mi * particle_mass[j] * pi * dw) * e
     force[i] = Vi * f_stress + f + f_visc
     viscous_power[i] = wp.dot(f_visc, vi)
+    hourglass_power[i] = wp.dot(f, vi)
 
 
 def launch_forces(model, solver, state, force_out):
@@ -145,5 +148,5 @@ def launch_forces(model, solver, state, force_out):
             solver.viscosity_beta,
             int(solver.damage_enabled),
         ],
-        outputs=[force_out, solver.particle_viscous_power],
+        outputs=[force_out, solver.particle_viscous_power, solver.particle_hourglass_power],
     )

@@ -32,16 +32,21 @@ def kick(
     particle_mass: wp.array[float],
     force: wp.array[wp.vec3],
     viscous_power: wp.array[float],
+    hourglass_power: wp.array[float],
     dissipation_in: wp.array[float],
+    hourglass_in: wp.array[float],
     dt: float,
     # outputs
     velocity: wp.array[wp.vec3],
     dissipation_out: wp.array[float],
+    hourglass_out: wp.array[float],
 ):
-    """Second half kick; also accumulates the energy taken out by artificial viscosity [J]."""
+    """Second half kick; also accumulates the energy taken out by artificial viscosity and by the
+    hourglass forces [J] (their power at the half-step velocity, times dt)."""
     i = wp.tid()
     velocity[i] = velocity[i] + (0.5 * dt / particle_mass[i]) * force[i]
     dissipation_out[i] = dissipation_in[i] - viscous_power[i] * dt
+    hourglass_out[i] = hourglass_in[i] - hourglass_power[i] * dt
 
 
 def launch_kick_drift(model, state_in, state_out, dt):
@@ -68,9 +73,11 @@ def launch_kick(model, solver, state_in, state_out, dt):
             model.particle_mass,
             state_out.particle_force,
             solver.particle_viscous_power,
+            solver.particle_hourglass_power,
             state_in.particle_viscous_dissipation,
+            state_in.particle_hourglass_work,
             float(dt),
         ],
-        outputs=[state_out.particle_velocity, state_out.particle_viscous_dissipation],
+        outputs=[state_out.particle_velocity, state_out.particle_viscous_dissipation, state_out.particle_hourglass_work],
         device=model.device,
     )

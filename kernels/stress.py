@@ -61,25 +61,30 @@ def compute_energy_before_reform(
     particle_correction: wp.array[wp.mat33],
     displacement: wp.array[wp.vec3],
     damage: wp.array[wp.int32],
+    damage_time: wp.array[float],
     interaction: wp.array[float],
     particle_dirty: wp.array[wp.int32],
     lame_lambda: float,
     shear_modulus: float,
+    time: float,
+    release_time: float,
     # outputs
     energy_before: wp.array[float],
 ):
-    """V psi of each intact particle whose correction is about to be re-formed, with the pairs,
-    interaction factors and correction of the previous step at this step's displacement; -1
-    elsewhere. compute_stress books the difference to the re-formed value."""
+    """f V psi of each particle whose correction is about to be re-formed and which still
+    interacts at `time` (the step's end), with the pairs, interaction factors and correction of
+    the previous step at this step's displacement, f taken at `time`; -1 elsewhere.
+    compute_stress books the difference to the re-formed value."""
     i = wp.tid() + particle_offset
     energy_before[i] = -1.0
-    if particle_dirty[i] == 0 or damage[i] != 0 or interaction[i] <= 0.0:
+    f_i = interaction_factor(damage[i], damage_time[i], time, release_time)
+    if particle_dirty[i] == 0 or interaction[i] <= 0.0 or f_i <= 0.0:
         return
     h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken,
                             displacement, interaction, 1)
     E = wp.mat33(green_lagrange_strain(wp.mat33d(h * particle_correction[i])))
     S = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
-    energy_before[i] = 0.5 * wp.ddot(S, E) * particle_volume[i]
+    energy_before[i] = f_i * 0.5 * wp.ddot(S, E) * particle_volume[i]
 
 
 @wp.kernel
@@ -188,10 +193,11 @@ def compute_stress(
         # instantaneous release)
         f_before = interaction_factor(d_in, t_fail, time - dt, release_time)
         damage_dissipation_out[i] = dissipated + psi_V * (f_before - f_i)
-    if damage_enabled != 0 and damage_out[i] == 0 and energy_before_reform[i] >= 0.0:
-        # the strain energy the re-formed correction adds at fixed displacement: numerical, no
-        # force did work for it; the ledger books it (gpdwarp/measure.py)
-        reform_energy_out[i] = reform + energy - energy_before_reform[i]
+    if damage_enabled != 0 and energy_before_reform[i] >= 0.0:
+        # the strain energy the re-formed correction adds at fixed displacement and interaction
+        # factor (that of the step's start, as in energy_before_reform): numerical, no force did
+        # work for it; the ledger books it (gpdwarp/measure.py)
+        reform_energy_out[i] = reform + interaction_in[i] * psi_V - energy_before_reform[i]
 
 
 def launch_stress(model, solver, state_in, state_out, time, dt):
@@ -241,7 +247,7 @@ def launch_stress(model, solver, state_in, state_out, time, dt):
     )
 
 
-def launch_energy_before_reform(model, solver, state_in, state_out):
+def launch_energy_before_reform(model, solver, state_in, state_out, time):
     """Before the step's interaction factors and corrections change: see compute_energy_before_reform."""
     launch_split(
         compute_energy_before_reform,
@@ -256,10 +262,13 @@ def launch_energy_before_reform(model, solver, state_in, state_out):
             solver.particle_correction,
             state_out.particle_displacement,
             state_in.particle_damage,
+            state_in.particle_damage_time,
             solver.particle_interaction,
             solver.particle_dirty,
             model.material.lame_lambda,
             model.material.shear_modulus,
+            float(time),
+            solver.release_time,
         ],
         outputs=[solver.particle_energy_before_reform],
     )

@@ -362,10 +362,11 @@ def test_guards_name_what_broke(case):
 
 # ---------------------------------------------------------------------------- hard cases
 
-# 40 m/s impact: energy_balance_error stays within these after the first microsecond (2.5 steps;
-# at the impulsive start the first-order work sum of kernels/contact.py overshoots, -0.40).
-# Measured at dx = 5 mm, omega 5, seeds 1 and 2: -0.092 .. +0.054.
-IMPACT_ENERGY_BOUNDS = (-0.15, 0.10)
+# 40 m/s impact: energy_balance_error stays within these after the first microsecond (2.5 steps).
+# Measured at dx = 5 mm, omega 5, seeds 1 and 2: +0.004 .. +0.055 (with the damage dissipation
+# and re-forming energy booked on the step path; -0.092 .. +0.054 with the former host-side
+# estimate). The bounds leave the measured range a margin of about half its width.
+IMPACT_ENERGY_BOUNDS = (-0.03, 0.08)
 
 
 @pytest.mark.parametrize("seed", [1, 2])

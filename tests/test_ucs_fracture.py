@@ -87,16 +87,16 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
     assert np.isfinite(last.point_data["stress"]).all()
 
 
-# Energy bookkeeping of a fracture run: kinetic + strain + contact + viscous + damage dissipation
-# against the initial energy, the platens' work and the (numerical) re-forming energy, all booked
-# per particle on the step path (gpdwarp/measure.py: EnergyLedger). What is left is the hourglass
-# forces' work (no stored energy) and time integration through the failure cascade.
-# Measured over these 15 runs (largest |error| per case): homogeneous 0.066, omega 5 0.031,
-# omega 20 0.043, 0.4 m/s 0.036, 20 m/s 0.030, all of it energy lost during the failure cascade
-# (at dx = 2 mm the 2 m/s run loses 1.7%: it shrinks with resolution). The bound is above these
-# with room for a change of seeds; a term missing or counted twice moves the balance by far more
-# (the damage dissipation alone is about 60% of the platens' work in these runs).
-ENERGY_BALANCE_BOUND = 0.08
+# Energy bookkeeping of a fracture run: kinetic + strain + contact + viscous + hourglass + damage
+# dissipation against the initial energy, the platens' work and the (numerical) re-forming
+# energy, the last three booked per particle on the step path (gpdwarp/measure.py:
+# EnergyLedger). What is left is time integration through the failure cascade: at dx = 5 mm,
+# homogeneous, 2 m/s, seed 1 the final error is +0.74%, -0.15%, -0.07% at dt, dt/2, dt/4.
+# Measured over these 15 runs (largest |error| per case): homogeneous 0.007, omega 5 0.041,
+# omega 20 0.019, 0.4 m/s 0.025, 20 m/s 0.014. The bound leaves room for a change of seeds; a
+# term missing or counted twice moves the balance by far more (the damage dissipation is about
+# 60% of the platens' work in these runs, the re-forming energy -6%).
+ENERGY_BALANCE_BOUND = 0.06
 
 
 def test_fracture_runs_balance_their_energy(runs):
