@@ -225,7 +225,19 @@ def goals_table(report: dict) -> str:
     return "\n".join([f"## {GOALS}", "", "| goal | this run | |", "|---|---|---|", *rows, ""])
 
 
-def markdown_report(report: dict, command: str) -> str:
+# In a --markdown file, everything from this line on is kept when the benchmark rewrites the file.
+HAND_WRITTEN_MARKER = "<!-- hand-written below: kept when gpdwarp bench --markdown rewrites the part above -->"
+
+
+def markdown_report(report: dict, command: str, previous: str | None = None) -> str:
+    """The report as markdown; `previous` (the file's former text) gives the hand-written part to keep."""
+    kept = ""
+    if previous and HAND_WRITTEN_MARKER in previous:
+        kept = previous[previous.index(HAND_WRITTEN_MARKER):]
+    on_gpu = report["results"][0]["device"].startswith("cuda")
+    gpu_note = "" if on_gpu else (
+        "GPU figures are still to be measured: this project's sessions so far had no CUDA device. "
+        "`gpdwarp bench --device cuda:0` runs the same benchmark there.")
     return "\n".join([
         "# Benchmarks", "",
         f"Produced by `{command}`; the machine: {report['machine']['cpu']}, {report['machine']['platform']}, "
@@ -234,5 +246,4 @@ def markdown_report(report: dict, command: str) -> str:
         "particle contact on (as after the first failure); the elastic step neither.", "",
         "```", format_report(report), "```", "",
         goals_table(report),
-        "GPU figures are still to be measured: this project's sessions so far had no CUDA device. "
-        "`gpdwarp bench --device cuda:0` runs the same benchmark there.", ""])
+        gpu_note, "", kept])

@@ -240,7 +240,8 @@ def cmd_bench(args) -> int:
     if args.markdown:
         from gpdwarp.bench import markdown_report
 
-        args.markdown.write_text(markdown_report(report, "gpdwarp bench --markdown docs/benchmarks.md"))
+        previous = args.markdown.read_text() if args.markdown.exists() else None
+        args.markdown.write_text(markdown_report(report, "gpdwarp bench --markdown docs/benchmarks.md", previous))
     return 0
 
 

@@ -25,7 +25,7 @@ penalty scaled by f_i f_j; fully released particles meet others through contact 
 W(|X_ij|) and |grad W(|X_ij|)| are evaluated here from the reference distance (one
 polynomial for both) rather than stored per pair. A stored per-pair weight costs 4 B x ~54
 neighbours = 216 B per particle; the polynomial and its square root cost about 10% of this
-kernel's time (its row in `gpdwarp bench`, run before and after the change), a trade made
+kernel's time (docs/benchmarks.md, docs/experiments/kernel_timing.py), a trade made
 for the memory goal of docs/benchmarks.md.
 """
 

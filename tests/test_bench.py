@@ -1,0 +1,33 @@
+"""`gpdwarp bench`: the report's figures are all there, memory is counted in full, and a rerun
+with --markdown keeps the hand-written part of the file. Speeds are printed, never asserted."""
+
+import json
+import subprocess
+import sys
+
+from gpdwarp.bench import HAND_WRITTEN_MARKER
+
+KERNELS = ("neighbour_build", "correction_matrices", "deformation_and_stress_with_damage_check",
+           "stress_divergence_hourglass_viscosity", "particle_contact", "integration", "fracture_step",
+           "elastic_step", "floor_pair_pass")
+
+
+def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):
+    md, js = tmp_path / "benchmarks.md", tmp_path / "bench.json"
+    md.write_text(f"# old table\n\n{HAND_WRITTEN_MARKER}\n## Notes\nmeasured by hand\n")
+    for _ in range(2):
+        subprocess.run([sys.executable, "-m", "gpdwarp", "bench", "--size", "7.5k", "--repeat", "1",
+                        "--markdown", str(md), "--json", str(js)], check=True, capture_output=True)
+    text = md.read_text()
+    assert "old table" not in text and text.count(HAND_WRITTEN_MARKER) == 1
+    assert text.rstrip().endswith("measured by hand") and "| goal | this run |" in text
+    (r,) = json.loads(js.read_text())["results"]
+    assert r["particles"] == 7500 and 40 < r["neighbours_per_particle"] < 56
+    for k in KERNELS:
+        assert r["seconds"][k] > 0.0, k
+    # bytes/particle counts every array: at least the pair lists (index 4 B, gradient 12 B, cut
+    # flag 1 B per pair) and two states of displacement, velocity, force, F and stress (2 x 108 B)
+    floor = r["pairs"] * 17 / r["particles"] + 2 * 108
+    assert floor < r["bytes_per_particle"] < 3 * floor
+    print(f"7.5k: {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
+          f"{r['bytes_per_particle']:.0f} B/particle (floor of the count {floor:.0f})")
