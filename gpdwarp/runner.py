@@ -733,6 +733,10 @@ class Run:
         previous = {}
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous[sig] = signal.signal(sig, handler)
+        # a signal that reached a study's pool process before this run could handle it
+        from gpdwarp.pool import take_pending_signal
+
+        self._signal = take_pending_signal()
         return previous
 
     @staticmethod

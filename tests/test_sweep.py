@@ -223,3 +223,29 @@ def test_sigterm_to_a_sweep_stops_its_pool_runs_with_checkpoints(tmp_path):
     assert sorted(s["status"] for s in summaries.values()) == ["interrupted", "interrupted"], summaries
     assert all((out / n / s["checkpoint"]).exists() for n, s in summaries.items())
     assert not (out / "sweep.csv").exists()
+
+
+EARLY_SIGNAL_SCRIPT = """
+import os, signal, sys
+from gpdwarp.pool import _init_pool_process
+_init_pool_process()  # what the pool runs first in each of its processes
+os.kill(os.getpid(), signal.SIGTERM)  # before any run exists: held, not fatal
+from gpdwarp.runner import Run, RunInterrupted
+from gpdwarp.scenarios.ucs import UCS
+try:
+    Run(UCS({"dx": 0.005}), sys.argv[1], quiet=True).execute()
+except RunInterrupted as exc:
+    sys.exit(exc.exit_code)
+"""
+
+
+def test_a_signal_before_the_run_starts_still_gives_a_checkpoint(tmp_path):
+    """A pool process signalled while it starts up (before its run has handlers) holds the
+    signal; the run takes it and stops after its first step with a checkpoint and an
+    "interrupted" summary, as for a signal during the run, and exits 143."""
+    out = tmp_path / "early"
+    proc = subprocess.run([sys.executable, "-c", EARLY_SIGNAL_SCRIPT, str(out)], capture_output=True, text=True)
+    assert proc.returncode == 128 + signal.SIGTERM, proc.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["signal"] == "SIGTERM" and summary["step"] == 1
+    assert (out / summary["checkpoint"]).exists()
