@@ -98,8 +98,9 @@ class EnergyLedger:
     kernels/stress.py): while a failed particle's interaction factor f falls, the strain energy
     psi V (1 - f) it no longer holds is dissipated, step by step. The re-forming energy is the
     jump of the neighbours' strain energy (f psi V, f held) when a failed particle leaves their
-    correction matrices at fixed displacement (State.particle_reform_energy, also booked on the step path):
-    a numerical source, reported as `reform_energy` so that it is seen, not hidden in the error.
+    correction matrices at fixed displacement (State.particle_reform_energy, also booked on the
+    step path): a numerical source, reported as `reform_energy` so that it is seen, not hidden
+    in the error.
     The hourglass forces, which have no stored energy, are booked by their work
     (`hourglass_dissipation`, State.particle_hourglass_work). What the balance error holds is
     time integration (it shrinks with dt) and the host-side particle-contact estimate.

@@ -96,7 +96,7 @@ class GPDSolver:
         # history, rebuilt from it on restart
         self.pair_broken = wp.zeros(max(model.pair_count, 1), dtype=wp.uint8, device=d)
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
-        # V psi of the particles about to be re-formed, before it (kernels/stress.py); -1: none
+        # f V psi of the particles about to be re-formed, before it (kernels/stress.py); -1: none
         self.particle_energy_before_reform = wp.full(n if self.damage_enabled else 1, -1.0, dtype=float, device=d)
         self.contact_active = False
         if self.contact_enabled:
