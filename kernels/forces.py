@@ -19,8 +19,12 @@ Monaghan artificial viscosity (Monaghan 1992), for approaching pairs only:
     mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2),  Pi_ij = (-alpha c mu_ij + beta mu_ij^2) / rho
     f_i += -m_i m_j Pi_ij grad_i W_ij
 
-Only bonded pairs (both interaction factors f > 0) interact here, the hourglass
-penalty scaled by f_i f_j; fully released particles meet others through contact only.
+Only bonded pairs interact here: both interaction factors f > 0 as the stress kernel read them
+(`interaction`, the factors at the step's time), so that the forces are those of the strain
+energy that kernel evaluated; a particle that fails in this step with an instantaneous release
+has A = 0 already but keeps its pairs until the next step's correction drops it. The
+hourglass penalty is scaled by the factors after this step's failures (`interaction_after`),
+f_i f_j; fully released particles meet others through contact only.
 
 W(|X_ij|) and |grad W(|X_ij|)| are evaluated here from the reference distance (one
 polynomial for both) rather than stored per pair. A stored per-pair weight costs 4 B x ~54
@@ -52,6 +56,7 @@ def compute_forces(
     deformation_gradient: wp.array[wp.mat33],
     pk1_corrected: wp.array[wp.mat33],
     interaction: wp.array[float],
+    interaction_after: wp.array[float],
     smoothing_length: float,
     youngs_modulus: float,
     density: float,
@@ -67,8 +72,8 @@ def compute_forces(
 ):
     i = wp.tid() + particle_offset
     f = wp.vec3(0.0)
-    f_i = interaction[i]
-    if f_i <= 0.0:
+    f_i = interaction_after[i]
+    if interaction[i] <= 0.0:
         force[i] = f
         viscous_power[i] = 0.0
         hourglass_power[i] = 0.0
@@ -89,9 +94,9 @@ def compute_forces(
         f_j = float(1.0)
         if damage_enabled != 0:
             # a scene without damage reads neither array
-            f_j = interaction[j]
-            if f_j <= 0.0 or pair_broken[k] != wp.uint8(0):
+            if interaction[j] <= 0.0 or pair_broken[k] != wp.uint8(0):
                 continue
+            f_j = interaction_after[j]
         g = pair_gradient[k]
         f_stress += (Ai + pk1_corrected[j]) * g
         X_ij = Xi - reference_position[j]
@@ -138,6 +143,7 @@ def launch_forces(model, solver, state, force_out):
             state.particle_velocity,
             state.particle_deformation_gradient,
             solver.particle_pk1_corrected,
+            solver.particle_interaction,
             solver.particle_interaction_out,
             model.smoothing_length,
             model.material.youngs_modulus,

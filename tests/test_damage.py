@@ -153,6 +153,17 @@ def test_released_plane_cuts_every_pair_across_it_and_no_other(device):
     assert not np.any(broken[live & ~across])
 
 
+def _block_energy(model, state):
+    """Every term of the ledger that a free block has (gpdwarp/measure.py), re-forming taken out."""
+    from gpdwarp.measure import energies
+
+    h = state.numpy()
+    e = energies(model, h)
+    return (e["kinetic_energy"] + e["strain_energy"] + e["viscous_dissipation"] + e["hourglass_dissipation"]
+            + float(h["particle_damage_dissipation"].astype(np.float64).sum())
+            - float(h["particle_reform_energy"].astype(np.float64).sum()))
+
+
 @pytest.mark.parametrize("release_steps", [0, 4])
 def test_failure_dissipates_the_strain_energy_the_particle_held(device, release_steps):
     """A weak particle at the centre of a uniformly strained, still block fails in the first step.
@@ -160,32 +171,45 @@ def test_failure_dissipates_the_strain_energy_the_particle_held(device, release_
     the strain energy it held: psi V with psi = lambda/2 (tr E)^2 + mu E:E of the uniform
     Green-Lagrange strain E = A + A^T A / 2. Instantaneous release: all of it in that step, to
     float32 round-off (1e-5). Over 4 steps: the particle's strain moves while the others react to
-    its release, by under 1% here (measured 0.8%), so 2% is asked."""
+    its release, by under 1% here (measured 0.8%), so 2% is asked.
+    And the energy stays balanced: the block's total (kinetic, strain, dissipations, less the
+    re-forming energy) changes, against the same block without the failure (whose free faces
+    ring), by a small fraction of psi V: measured 1.8% (instantaneous), 2.1% (4 steps); 5% asked."""
     dx = 2.0e-3
-    model, solver = block((0.026, 0.026, 0.026), dx, device, damage=True, release_time=0.0)
-    X = reference_positions(model)
-    centre = int(np.argmin(np.linalg.norm(X - 0.013, axis=1)))
-    dt = solver.stable_time_step()
-    if release_steps:
-        solver = type(solver)(model, damage=True, release_time=release_steps * dt * (1 - 1e-6))
-    # the centre fails at once; the others never (the free faces ring as the block relaxes)
-    sigma_c = np.full(model.particle_count, 1.0e15, dtype=np.float32)
-    sigma_c[centre] = 1.0
-    model.particle_sigma_c.assign(sigma_c)
-    A = np.diag([-1e-3, 2e-4, 2e-4])
-    a, b = model.state(), model.state()
-    set_displacement(a, X @ A.T)
+    dt = None
+    totals = {}
+    for fails in (False, True):
+        model, solver = block((0.026, 0.026, 0.026), dx, device, damage=True, release_time=0.0)
+        X = reference_positions(model)
+        centre = int(np.argmin(np.linalg.norm(X - 0.013, axis=1)))
+        dt = solver.stable_time_step()
+        if release_steps:
+            solver = type(solver)(model, damage=True, release_time=release_steps * dt * (1 - 1e-6))
+        # the centre fails at once (if it fails); the others never (the free faces ring as the block relaxes)
+        sigma_c = np.full(model.particle_count, 1.0e15, dtype=np.float32)
+        if fails:
+            sigma_c[centre] = 1.0
+        model.particle_sigma_c.assign(sigma_c)
+        A = np.diag([-1e-3, 2e-4, 2e-4])
+        a, b = model.state(), model.state()
+        set_displacement(a, X @ A.T)
+        solver.update_forces(a)
+        start = _block_energy(model, a)
+        for _ in range(release_steps + 6):
+            solver.step(a, b, dt)
+            a, b = b, a
+        totals[fails] = _block_energy(model, a) - start
     E = A + 0.5 * A.T @ A
     mat = model.material
     psi = 0.5 * mat.lame_lambda * np.trace(E) ** 2 + mat.shear_modulus * np.sum(E * E)
     expected = psi * dx**3
-    for _ in range(release_steps + 1):
-        solver.step(a, b, dt)
-        a, b = b, a
     damage = a.particle_damage.numpy()
     assert damage[centre] != 0 and np.count_nonzero(damage) == 1
     dissipated = a.particle_damage_dissipation.numpy().astype(np.float64)
     assert np.count_nonzero(dissipated) == 1
     tolerance = 1e-5 if release_steps == 0 else 2e-2
-    print(f"release over {release_steps} steps: dissipated {dissipated[centre]:.6e} J, psi V {expected:.6e} J")
+    imbalance = (totals[True] - totals[False]) / expected
+    print(f"release over {release_steps} steps: dissipated {dissipated[centre]:.6e} J, psi V {expected:.6e} J, "
+          f"energy imbalance {imbalance:+.4f} psi V")
     assert dissipated[centre] == pytest.approx(expected, rel=tolerance)
+    assert abs(imbalance) < 0.05
