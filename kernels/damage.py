@@ -12,10 +12,12 @@ Traction release. The interaction factor f of a failed particle falls linearly f
 and while f > 0 the particle keeps its bonds with its stress scaled by f. The default
 release_time is dx / c_R, the time a crack running at the Rayleigh-wave speed takes to
 cross the particle: it bounds how fast damage can hop from particle to particle by c_R.
-With release_time = 0 (the paper's literal law) f drops in one step; the stress release
-of one particle then fails its neighbours within a step or two through the explicit
-scheme's numerical precursor (information moves one support radius, 8 c_p, per step),
-and damage sweeps a 60 mm specimen in 5 us (measured; docs/fracture.md).
+With release_time = 0 (the paper's literal law) f drops in one step, and the stress
+release of one particle can fail its neighbours within a step or two through the explicit
+scheme's numerical precursor (information moves one support radius, 8 c_p, per step). Over
+the whole cascade of the ucs run that law is not faster than the default (0.1% -> 90% of the
+damage in 9.8 us at 2 m/s both), but it fails every breakable particle (92.6% against
+82.2%; docs/experiments/release_time.py, docs/fracture.md).
 """
 
 import warp as wp

@@ -3,9 +3,10 @@
 A failed particle's interaction factor falls from 1 to 0 over release_time (kernels/damage.py),
 by default dx / c_R (1 us at dx = 2 mm). A longer release lets a failed particle carry part of
 its stress for longer, as a softening law would. This script runs the ucs scene (omega 20,
-seed 1, dx 2 mm) with 1, 5 and 20 times the default and prints one line per case:
+seed 1, dx 2 mm) with 0 (the paper's instantaneous release), 1, 5 and 20 times the default and
+prints one line per case, with the time from 0.1% to 90% of the final damage:
 
-    .venv/bin/python docs/experiments/release_time.py            # ~4 minutes on 2 cores
+    .venv/bin/python docs/experiments/release_time.py            # ~6 minutes on 2 cores
 """
 
 from gpdwarp.runner import Run
@@ -20,11 +21,16 @@ class SlowRelease(UCS):
         return model, {**options, "release_time": self.factor * model.dx / model.material.rayleigh_wave_speed}
 
 
-print("| release time / (dx / c_R) | speed (m/s) | peak (MPa) | damaged | fragments |")
-print("|---|---|---|---|---|")
-for factor in (1.0, 5.0, 20.0):
+print("| release time / (dx / c_R) | speed (m/s) | peak (MPa) | damaged | fragments | 0.1% -> 90% of the damage (us) |")
+print("|---|---|---|---|---|---|")
+for factor in (0.0, 1.0, 5.0, 20.0):
     for speed in (2.0, 20.0):
         SlowRelease.factor = factor
-        s = Run(SlowRelease({"speed": speed, "omega": 20.0, "seed": 1}), None, device="cpu", quiet=True).execute()
-        print(f"| {factor:g} | {speed:g} | {s['peak_stress'] / 1e6:.1f} | {s['damaged_fraction']:.1%} | {s['fragments']} |",
-              flush=True)
+        run = Run(SlowRelease({"speed": speed, "omega": 20.0, "seed": 1}), None, device="cpu", quiet=True)
+        s = run.execute()
+        t = [r["time"] for r in run.history]
+        d = [r["damaged_fraction"] for r in run.history]
+        start = next(ti for ti, di in zip(t, d) if di >= 0.001)
+        end = next(ti for ti, di in zip(t, d) if di >= 0.9 * max(d))
+        print(f"| {factor:g} | {speed:g} | {s['peak_stress'] / 1e6:.1f} | {s['damaged_fraction']:.1%} | {s['fragments']} "
+              f"| {(end - start) * 1e6:.1f} |", flush=True)
