@@ -118,8 +118,6 @@ class EnergyLedger:
         self.pair_contact = 0.0
         self._pairs = None
 
-    ARRAYS = ()
-
     def measure(self, host: dict, time: float, energy: dict, particle_contact: bool = False) -> dict:
         """Damage dissipation, particle and cylinder contact energies and the balance error at `time`.
 
@@ -153,13 +151,11 @@ class EnergyLedger:
         }
 
     def state_dict(self) -> tuple[dict, dict]:
-        """(JSON scalars, arrays) for a checkpoint."""
+        """(JSON scalars, arrays) for a checkpoint; every per-particle term lives in the State."""
         scalars = {"initial_energy": self.initial_energy, "records": self.records, "pair_contact": self.pair_contact}
-        return scalars, {k: getattr(self, k) for k in self.ARRAYS}
+        return scalars, {}
 
     def load_state_dict(self, scalars: dict, arrays: dict) -> None:
         self.initial_energy = scalars["initial_energy"]
         self.records = int(scalars["records"])
         self.pair_contact = float(scalars["pair_contact"])
-        for k in self.ARRAYS:
-            getattr(self, k)[...] = arrays[k]

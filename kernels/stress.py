@@ -50,6 +50,17 @@ def bonded_gradient_sum(
     return h
 
 
+@wp.func
+def strain_and_stress(grad_u: wp.mat33, lame_lambda: float, shear_modulus: float):
+    """Green-Lagrange strain E and Saint Venant-Kirchhoff stress S for the displacement gradient.
+
+    E is formed in float64: under a large rotation grad u has O(1) entries that cancel in E;
+    float32 there alone leaves a spurious stress near 1e-6 E (L, formed in float64 in
+    kernels/correction.py, matters as much)."""
+    E = wp.mat33(green_lagrange_strain(wp.mat33d(grad_u)))
+    return E, saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
+
+
 @wp.kernel
 def compute_energy_before_reform(
     particle_offset: int,
@@ -82,8 +93,7 @@ def compute_energy_before_reform(
         return
     h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken,
                             displacement, interaction, 1)
-    E = wp.mat33(green_lagrange_strain(wp.mat33d(h * particle_correction[i])))
-    S = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
+    E, S = strain_and_stress(h * particle_correction[i], lame_lambda, shear_modulus)
     energy_before[i] = f_i * 0.5 * wp.ddot(S, E) * particle_volume[i]
 
 
@@ -161,12 +171,8 @@ def compute_stress(
                             displacement, interaction_in, damage_enabled)
     L = particle_correction[i]
     grad_u = h * L
-    # Green-Lagrange strain in float64: under a large rotation grad u has O(1) entries that
-    # cancel in E; float32 there alone leaves a spurious stress near 1e-6 E (L, formed in
-    # float64 in kernels/correction.py, matters as much)
-    E = wp.mat33(green_lagrange_strain(wp.mat33d(grad_u)))
+    E, S = strain_and_stress(grad_u, lame_lambda, shear_modulus)
     F = wp.identity(n=3, dtype=float) + grad_u
-    S = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
     sigma = cauchy_stress(F, S)
     deformation_gradient[i] = F
     if d_in == 0 and damage_enabled != 0 and particle_breakable[i] != 0:
