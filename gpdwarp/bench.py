@@ -27,7 +27,11 @@ from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.kernels.launch import launch_split
 from gpdwarp.solver import GPDSolver
 
-SIZES = {"7.5k": 2.0e-3, "60k": 1.0e-3, "480k": 0.5e-3}  # UCS specimen spacing for each size
+# UCS specimen spacing for each size; "1M" is the lattice nearest a million particles that the
+# 60 x 50 x 20 mm prism allows (dx = 0.4 mm: 937 500 particles), for the GPU goal
+SIZES = {"7.5k": 2.0e-3, "60k": 1.0e-3, "480k": 0.5e-3, "1M": 0.4e-3}
+CPU_SIZES = ("7.5k", "60k", "480k")
+GPU_SIZES = ("7.5k", "60k", "480k", "1M")
 
 
 def _timeit(fn, device, repeat: int) -> float:
@@ -142,17 +146,26 @@ def bench_size(label: str, dx: float, device, threads: int, repeat: int, numpy_r
     return result
 
 
-def run_bench(device="cpu", sizes=("7.5k", "60k", "480k"), threads=None, repeat=None, numpy_reference=True) -> dict:
+def default_sizes(device) -> tuple[str, ...]:
+    return GPU_SIZES if wp.get_device(device).is_cuda else CPU_SIZES
+
+
+def run_bench(device="cpu", sizes=None, threads=None, repeat=None, numpy_reference=True) -> dict:
     from gpdwarp.solver import default_threads
 
     device = wp.get_device(device)
+    sizes = sizes or default_sizes(device)
     threads = threads or default_threads()
     results = []
     for label in sizes:
-        reps = repeat or {"7.5k": 50, "60k": 10, "480k": 3}.get(label, 5)
+        if device.is_cuda:
+            reps = repeat or 20  # a step takes milliseconds there even at 1M particles
+        else:
+            reps = repeat or {"7.5k": 50, "60k": 10, "480k": 3}.get(label, 2)
         with wp.ScopedDevice(device):
+            # the NumPy reference is a CPU code: timed at the two small sizes only (3 s a step at 60k)
             results.append(bench_size(label, SIZES[label], device, threads, reps,
-                                      numpy_reference and label != "480k"))
+                                      numpy_reference and label in ("7.5k", "60k")))
     return {
         "machine": {"platform": platform.platform(), "processor": platform.processor(), "cpu": _cpu_name(),
                     "device": str(device), "device_name": device.name, "warp": wp.__version__},
@@ -197,6 +210,8 @@ def format_report(report: dict) -> str:
 
 
 GOALS = "Goals of the speed issue, on a 2-core machine (CPU figures), and whether this run meets them"
+GPU_GOALS = "The speed issue's GPU goal, and whether this run meets it"
+GPU_GOAL = ">= 2.5e8 particle-steps/s at 1M particles on an H100/H200"
 
 
 def goals_table(report: dict) -> str:
@@ -206,6 +221,17 @@ def goals_table(report: dict) -> str:
     def add(goal, value, ok):
         rows.append(f"| {goal} | {value} | {'met' if ok else 'not met'} |")
 
+    if str(report["machine"]["device"]).startswith("cuda"):
+        # the CPU goals are for the 2-core machine; a GPU run is judged on the GPU goal alone
+        name = report["machine"]["device_name"]
+        if "1M" in by:
+            r = by["1M"]
+            rate = r["fracture_particle_steps_per_second"]
+            card = any(k in name for k in ("H100", "H200"))
+            add(GPU_GOAL, f"{rate:.3g} (fracture step, {r['particles']} particles, {name})", rate >= 2.5e8 and card)
+        else:
+            add(GPU_GOAL, "not measured: run with --size 1M", False)
+        return "\n".join([f"## {GPU_GOALS}", "", "| goal | this run | |", "|---|---|---|", *rows, ""])
     if "60k" in by:
         r = by["60k"]
         add("fracture step at 60k >= 2.5 M particle-steps/s", f"{r['fracture_particle_steps_per_second'] / 1e6:.2f} M",
@@ -221,7 +247,7 @@ def goals_table(report: dict) -> str:
         add("cost per particle-step at 480k <= 1.3x that at 7.5k", f"{ratio:.2f}x", ratio <= 1.3)
     worst = max(r["bytes_per_particle"] for r in report["results"])
     add("<= 1.5 KB per particle, neighbour lists included", f"{worst:.0f} B", worst <= 1536)
-    add(">= 2.5e8 particle-steps/s at 1M particles on an H100/H200", "not measured: no GPU was lent", False)
+    add(GPU_GOAL, "not measured here: a CPU run (`gpdwarp bench --device cuda:0` measures it)", False)
     return "\n".join([f"## {GOALS}", "", "| goal | this run | |", "|---|---|---|", *rows, ""])
 
 
@@ -229,15 +255,23 @@ def goals_table(report: dict) -> str:
 HAND_WRITTEN_MARKER = "<!-- hand-written below: kept when gpdwarp bench --markdown rewrites the part above -->"
 
 
-def markdown_report(report: dict, command: str, previous: str | None = None) -> str:
-    """The report as markdown; `previous` (the file's former text) gives the hand-written part to keep."""
+GPU_REPORT = "benchmarks-gpu.md"
+
+
+def markdown_report(report: dict, command: str, previous: str | None = None, gpu_report_exists: bool = False) -> str:
+    """The report as markdown; `previous` (the file's former text) gives the hand-written part to keep;
+    `gpu_report_exists`: whether a GPU run's report (GPU_REPORT) lies beside the file (CPU runs)."""
     kept = ""
     if previous and HAND_WRITTEN_MARKER in previous:
         kept = previous[previous.index(HAND_WRITTEN_MARKER):]
     on_gpu = report["results"][0]["device"].startswith("cuda")
-    gpu_note = "" if on_gpu else (
-        "GPU figures are still to be measured: this project's sessions so far had no CUDA device. "
-        "`gpdwarp bench --device cuda:0` runs the same benchmark there.")
+    how = f"`gpdwarp bench --device cuda:0 --markdown docs/{GPU_REPORT}` measures them, with the card, at 7.5k to 1M particles."
+    if on_gpu:
+        gpu_note = ""
+    elif gpu_report_exists:
+        gpu_note = f"GPU figures: [{GPU_REPORT}]({GPU_REPORT}). {how}"
+    else:
+        gpu_note = f"GPU figures are still to be measured: no CUDA device has run this benchmark yet. {how}"
     return "\n".join([
         "# Benchmarks", "",
         f"Produced by `{command}`; the machine: {report['machine']['cpu']}, {report['machine']['platform']}, "

@@ -64,8 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_sweep_command(sub)
     bn = sub.add_parser("bench", help="kernel micro-benchmarks of the step on the UCS specimen")
     bn.add_argument("--device", default="cpu")
-    bn.add_argument("--size", action="append", default=None, choices=["7.5k", "60k", "480k"],
-                    help="particle count (repeatable; default all three)")
+    bn.add_argument("--size", action="append", default=None, choices=["7.5k", "60k", "480k", "1M"],
+                    help="particle count (repeatable; default 7.5k, 60k, 480k on the CPU, and 1M too on a GPU)")
     bn.add_argument("--threads", type=int, default=None, help="CPU threads for the pair kernels (default: all cores)")
     bn.add_argument("--repeat", type=int, default=None, help="timed calls per kernel")
     bn.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
@@ -233,7 +233,7 @@ def cmd_bench(args) -> int:
     device = _device(args.device)
     if args.threads is not None and args.threads < 1:
         raise ParameterError(f"--threads = {args.threads} is not accepted: a positive integer is")
-    report = run_bench(device, tuple(args.size or ("7.5k", "60k", "480k")), args.threads, args.repeat)
+    report = run_bench(device, tuple(args.size) if args.size else None, args.threads, args.repeat)
     print(format_report(report))
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
@@ -241,7 +241,11 @@ def cmd_bench(args) -> int:
         from gpdwarp.bench import markdown_report
 
         previous = args.markdown.read_text() if args.markdown.exists() else None
-        args.markdown.write_text(markdown_report(report, "gpdwarp bench --markdown docs/benchmarks.md", previous))
+        command = "gpdwarp bench" + (f" --device {args.device}" if args.device != "cpu" else "") + f" --markdown {args.markdown}"
+        from gpdwarp.bench import GPU_REPORT
+
+        gpu_report = (args.markdown.parent / GPU_REPORT).exists()
+        args.markdown.write_text(markdown_report(report, command, previous, gpu_report_exists=gpu_report))
     return 0
 
 

@@ -31,3 +31,32 @@ def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):
     assert floor < r["bytes_per_particle"] < 3 * floor
     print(f"7.5k: {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
           f"{r['bytes_per_particle']:.0f} B/particle (floor of the count {floor:.0f})")
+
+
+def _report(device, name, rate_1m=None):
+    def result(size, particles, rate):
+        return {"size": size, "particles": particles, "device": device, "bytes_per_particle": 1400.0,
+                "fracture_particle_steps_per_second": rate, "fracture_step_over_two_floor_passes": 10.0,
+                "elastic_over_fracture_step": 0.8, "seconds": {"fracture_step": particles / rate}}
+    results = [result("60k", 60000, 3.0e5)]
+    if rate_1m is not None:
+        results.append(result("1M", 937500, rate_1m))
+    return {"machine": {"device": device, "device_name": name}, "results": results}
+
+
+def test_goals_table_judges_a_gpu_run_on_the_gpu_goal_only():
+    from gpdwarp.bench import GPU_GOAL, goals_table
+
+    def row(table):
+        (line,) = [x for x in table.splitlines() if x.startswith(f"| {GPU_GOAL}")]
+        return line
+
+    # the goal: at least 2.5e8 particle-steps/s at 1M particles on an H100 or H200
+    assert row(goals_table(_report("cuda:0", "NVIDIA H100 80GB HBM3", 3.0e8))).endswith("| met |")
+    assert row(goals_table(_report("cuda:0", "NVIDIA H100 80GB HBM3", 1.0e8))).endswith("| not met |")
+    assert row(goals_table(_report("cuda:0", "NVIDIA A100-SXM4-40GB", 3.0e8))).endswith("| not met |")
+    assert "not measured" in row(goals_table(_report("cuda:0", "NVIDIA H200", None)))
+    gpu = goals_table(_report("cuda:0", "NVIDIA H200", 3.0e8))
+    assert "60k" not in gpu  # the CPU goals are for the 2-core machine, not judged on a GPU run
+    cpu = goals_table(_report("cpu", "CPU"))
+    assert "not measured" in row(cpu) and "fracture step at 60k" in cpu
