@@ -117,6 +117,7 @@ def tabulate(study: str, cases: list[dict], summaries: list[dict], overrides: di
             "speed": case["speed"],
             "omega": case["omega"],
             "strain_rate": case["speed"] / paper.SPECIMEN_HEIGHT,
+            "strain_rate_at_peak": s.get("strain_rate_at_peak"),
             "crack_initiation_stress": s.get("crack_initiation_stress"),
             "paper_initiation": p.get("initiation"),
             "peak_stress": s["peak_stress"],
@@ -138,12 +139,12 @@ def tabulate(study: str, cases: list[dict], summaries: list[dict], overrides: di
     lines = [f"# Study {study}", "", STUDIES[study]["description"] + ".", "",
              "Each cell reads *gpdwarp / paper*; **!** marks a difference above "
              f"{DIFFERENCE_FLAG:.0%}. Stresses in MPa (compression positive), strains in %.", ""]
-    head = ("| speed (m/s) | strain rate (1/s) | omega | initiation | peak | peak strain | DIF | fragments | "
-            "tensile / shear damaged (% of particles) | failure mode | steps |")
+    head = ("| speed (m/s) | strain rate (1/s) | strain rate at the peak (1/s) | omega | initiation | peak | peak strain | "
+            "DIF | fragments | tensile / shear damaged (% of particles) | failure mode | steps |")
     lines += [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         lines.append(
-            f"| {r['speed']:g} | {r['strain_rate']:.2f} | {r['omega']:g} | "
+            f"| {r['speed']:g} | {r['strain_rate']:.2f} | {_fmt(r['strain_rate_at_peak'], 1.0, 2)} | {r['omega']:g} | "
             f"{_cmp(r['crack_initiation_stress'], r['paper_initiation'], 1e6)} | {_cmp(r['peak_stress'], r['paper_peak'], 1e6)} | "
             f"{_cmp(r['peak_strain'], r['paper_peak_strain'], 1e-2, 3)} | {_cmp(r['dif'], r['paper_dif'], 1.0, 3)} | "
             f"{_cmp(r['fragments'], r['paper_fragments'], 1.0, 0)} | "
@@ -152,6 +153,11 @@ def tabulate(study: str, cases: list[dict], summaries: list[dict], overrides: di
         a, n = power_law([r["strain_rate"] for r in rows], [r["peak_stress"] for r in rows])
         lines += ["", f"Power law fitted to all speeds: sigma_peak = {a / 1e6:.2f} MPa x (strain rate [1/s])^{n:.3f} "
                       f"(paper: n = {paper.POWER_LAW_EXPONENT}; Grady and Lipkin: n < 1/3)."]
+        if all(r["strain_rate_at_peak"] for r in rows):
+            a2, n2 = power_law([r["strain_rate_at_peak"] for r in rows], [r["peak_stress"] for r in rows])
+            lines += ["", "The platen reaches its speed over `ramp_time`; where the peak comes first, the strain rate at "
+                          "the peak (platen speed at the peak time / 0.06 m) is below the nominal one. Fitted against it: "
+                          f"sigma_peak = {a2 / 1e6:.2f} MPa x (strain rate at the peak [1/s])^{n2:.3f}."]
     lines += ["", "Parameters other than the defaults of `gpdwarp list`: "
               + (", ".join(f"{k}={v}" for k, v in overrides.items()) or "none") + ".", ""]
     return rows, "\n".join(lines)

@@ -78,6 +78,13 @@ class UCS(Scene):
     def summarize(self, history, model):
         out = summarize_fracture(history, self.fracture, self._last_damage, self._last_pair_broken)
         out["strain_rate"] = self.p["speed"] / SIZE[1]
+        # the platen is still ramping up at the peak of the fast cases (from 20 m/s on at the
+        # default ramp): the rate the specimen failed at, next to the nominal one above
+        ramp, t_peak = self.p["ramp_time"], out.get("peak_time")
+        if t_peak is not None:
+            speed = self.p["speed"] * (1.0 if ramp <= 0.0 or t_peak >= ramp else t_peak / ramp)
+            out["platen_speed_at_peak"] = speed
+            out["strain_rate_at_peak"] = speed / SIZE[1]
         out["seed"] = self.p["seed"]
         return out
 

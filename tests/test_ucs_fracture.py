@@ -77,8 +77,21 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
     assert config["params"]["seed"] == 11 and config["params"]["omega"] == 20.0
     summary = json.loads((out / "summary.json").read_text())
     for key in ("crack_initiation_stress", "peak_stress", "peak_strain", "coalescence_time", "fragments",
-                "fragment_volumes", "tensile_fraction", "shear_fraction", "failure_mode"):
+                "fragment_volumes", "tensile_fraction", "shear_fraction", "failure_mode", "strain_rate_at_peak"):
         assert key in summary, key
+    # the platen speed at the peak, from the scene's ramp law, against the platen's recorded travel:
+    # a central difference of a displacement that is quadratic (ramp) or linear in time is exact
+    # up to the records' float rounding, hence 1%; at 20 m/s the peak comes during the 30 us ramp
+    import csv
+
+    rows = list(csv.DictReader(open(out / "history.csv")))
+    t = np.array([float(r["time"]) for r in rows])
+    d = np.array([float(r["platen_displacement"]) for r in rows])
+    k = int(np.argmin(abs(t - summary["peak_time"])))
+    measured = abs(d[k + 1] - d[k - 1]) / (t[k + 1] - t[k - 1])
+    assert summary["platen_speed_at_peak"] == pytest.approx(measured, rel=0.01)
+    assert summary["strain_rate_at_peak"] == pytest.approx(summary["platen_speed_at_peak"] / 0.06)
+    assert summary["strain_rate_at_peak"] < summary["strain_rate"]
     import meshio
 
     frames = sorted((out / "frames").glob("*.vtu"))
