@@ -1,0 +1,51 @@
+"""Where the force kernel's time goes: its terms switched off one by one (docs/benchmarks.md).
+
+The ucs specimen at dx = 1 mm (60k particles) under a uniform strain, with random velocities (so
+that about half the pairs approach and the viscosity branch runs), the force kernel on one thread,
+with the hourglass and the viscosity coefficients set to zero in turn (both are run-time
+arguments: the same compiled kernel). Best of four calls, the variants interleaved over four
+rounds so that the machine's drift hits them alike:
+
+    .venv/bin/python docs/experiments/force_kernel_breakdown.py     # ~1 minute
+"""
+
+import time
+
+import numpy as np
+import warp as wp
+
+wp.config.quiet = True
+
+from gpdwarp.kernels import forces as force_kernels  # noqa: E402
+from gpdwarp.scenarios.ucs import UCS  # noqa: E402
+from gpdwarp.solver import GPDSolver  # noqa: E402
+
+model, _ = UCS({"dx": 0.001}).build("cpu")
+solver = GPDSolver(model, damage=True, threads=1)
+state = model.state()
+X = model.reference_positions_host.astype(np.float64)
+state.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
+state.particle_velocity.assign(np.random.default_rng(0).normal(0.0, 0.1, X.shape).astype(np.float32))
+solver.update_forces(state)
+force = wp.zeros_like(state.particle_force)
+hourglass, viscosity = solver.hourglass_alpha, solver.viscosity_alpha
+variants = {"full": (hourglass, viscosity), "no viscosity": (hourglass, 0.0), "no hourglass": (0.0, viscosity),
+            "neither": (0.0, 0.0)}
+
+
+def best(fn, repeat=4):
+    t = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        t = min(t, time.perf_counter() - t0)
+    return t
+
+
+times = {k: float("inf") for k in variants}
+for _ in range(4):
+    for name, (solver.hourglass_alpha, solver.viscosity_alpha) in variants.items():
+        times[name] = min(times[name], best(lambda: force_kernels.launch_forces(model, solver, state, force)))
+print(f"{model.particle_count} particles, {model.pair_count / model.particle_count:.1f} neighbours each, one thread")
+for name, t in times.items():
+    print(f"{name:13s} {t * 1e3:7.1f} ms  {t / model.pair_count * 1e9:5.1f} ns per pair")
