@@ -30,13 +30,16 @@ W(|X_ij|) and |grad W(|X_ij|)| are evaluated here from the reference distance (o
 polynomial for both) rather than stored per pair. A stored per-pair weight costs 4 B x ~54
 neighbours = 216 B per particle; the polynomial and its square root cost about 10% of this
 kernel's time (docs/benchmarks.md, docs/experiments/kernel_timing.py), a trade made
-for the memory goal of docs/benchmarks.md.
+for the memory goal of docs/benchmarks.md. The polynomial is evaluated from q and 1/h
+(sph.wendland_c2_value_and_slope) and the current distance enters through one reciprocal
+square root: without fast math every division is a division, and these save 3-5% of the
+kernel (docs/benchmarks.md).
 """
 
 import warp as wp
 
 from gpdwarp.kernels.launch import launch_split
-from gpdwarp.kernels.sph import wendland_c2_value_and_derivative
+from gpdwarp.kernels.sph import wendland_c2_value_and_slope
 
 wp.set_module_options({"enable_backward": False})
 
@@ -89,6 +92,7 @@ def compute_forces(
     f_visc = wp.vec3(0.0)
     f_stress = wp.vec3(0.0)
     hg_scale = 0.5 * hourglass_alpha * youngs_modulus * f_i
+    inv_h = 1.0 / h
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
         f_j = float(1.0)
@@ -101,25 +105,26 @@ def compute_forces(
         f_stress += (Ai + pk1_corrected[j]) * g
         X_ij = Xi - reference_position[j]
         x_ij = X_ij + ui - displacement[j]
-        r = wp.length(x_ij)
-        if r < 1.0e-6 * h:
+        r2 = wp.dot(x_ij, x_ij)
+        if r2 < 1.0e-12 * h * h:
             continue
-        e = x_ij / r
-        R = wp.length(X_ij)
-        # W(R) [1/m^3] and dW/dR [1/m^4] at the reference distance
-        w = wendland_c2_value_and_derivative(R, h)
+        inv_r = 1.0 / wp.sqrt(r2)
+        e = x_ij * inv_r
+        R2 = wp.dot(X_ij, X_ij)
+        # W(R) [1/m^3] and -dW/dR [1/m^4] at the reference distance R
+        w = wendland_c2_value_and_slope(wp.sqrt(R2) * inv_h, inv_h)
         if hourglass_alpha > 0.0:
-            delta = wp.dot((Fi + deformation_gradient[j]) * X_ij - 2.0 * x_ij, e)
+            delta = wp.dot((Fi + deformation_gradient[j]) * X_ij, e) - 2.0 * r2 * inv_r
             # V_i V_j W(|X_ij|) / |X_ij|^2 [m]
-            weight = Vi * particle_volume[j] * w[0] / (R * R)
+            weight = Vi * particle_volume[j] * w[0] / R2
             f += (hg_scale * weight * delta * f_j) * e
         if viscosity_alpha > 0.0 or viscosity_beta > 0.0:
             vr = wp.dot(vi - velocity[j], x_ij)
             if vr < 0.0:
-                mu = h * vr / (r * r + 0.01 * h * h)
+                mu = h * vr / (r2 + 0.01 * h * h)
                 pi = (-viscosity_alpha * sound_speed * mu + viscosity_beta * mu * mu) / density
                 # |grad_i W| at the reference distance; direction current
-                dw = -w[1]
+                dw = w[1]
                 f_visc += (mi * particle_mass[j] * pi * dw) * e
     force[i] = Vi * f_stress + f + f_visc
     viscous_power[i] = wp.dot(f_visc, vi)

@@ -40,15 +40,13 @@ def wendland_c2_derivative(r: float, h: float):
 
 
 @wp.func
-def wendland_c2_value_and_derivative(r: float, h: float):
-    """(W [1/m^3], dW/dr [1/m^4]) at distance r, sharing the polynomial work."""
-    q = r / h
-    if q >= 2.0:
-        return wp.vec2(0.0, 0.0)
-    a = 1.0 - 0.5 * q
+def wendland_c2_value_and_slope(q: float, inv_h: float):
+    """(W [1/m^3], -dW/dr [1/m^4] >= 0) at q = r / h, from 1/h: no division (the force kernel's
+    inner loop, where every division costs; kernels/forces.py). Zero from q = 2 on."""
+    a = wp.max(1.0 - 0.5 * q, 0.0)
     a3 = a * a * a
-    c = 21.0 / (16.0 * wp.pi * h * h * h)
-    return wp.vec2(c * a3 * a * (2.0 * q + 1.0), c / h * (-5.0 * q) * a3)
+    c = 21.0 / (16.0 * wp.pi) * inv_h * inv_h * inv_h
+    return wp.vec2(c * a3 * a * (2.0 * q + 1.0), c * inv_h * 5.0 * q * a3)
 
 
 @wp.func
@@ -58,3 +56,16 @@ def kernel_gradient(x_ij: wp.vec3, h: float):
     if r < 1.0e-12 * h:
         return wp.vec3(0.0)
     return wendland_c2_derivative(r, h) / r * x_ij
+
+
+@wp.kernel
+def evaluate_wendland_forms(
+    r: wp.array[float],
+    h: float,
+    # outputs
+    out: wp.array[wp.vec4],
+):
+    """(W, -dW/dr) from wendland_c2_value_and_slope and from wendland_c2 / wendland_c2_derivative (tests)."""
+    i = wp.tid()
+    w = wendland_c2_value_and_slope(r[i] / h, 1.0 / h)
+    out[i] = wp.vec4(w[0], w[1], wendland_c2(r[i], h), -wendland_c2_derivative(r[i], h))

@@ -67,3 +67,22 @@ def test_linear_momentum_conserved_without_external_force(device, rng):
     assert np.abs(p1 - p0).max() < 1e-5 * scale
     # the random field excited real motion: stresses are far from zero
     assert np.abs(a.particle_stress.numpy()).max() > 1e5
+
+
+def test_force_kernel_wendland_form_matches_the_kernel_definition():
+    """The division-free W and -dW/dr of the force kernel (sph.wendland_c2_value_and_slope, from
+    q and 1/h) against the definitions of kernels/sph.py, from r = 0 to past the support 2h.
+    Both are float32 evaluations of one polynomial in a different order: 1e-5 of the peak
+    value bounds their round-off (float32 eps 6e-8 times a few dozen operations)."""
+    import warp as wp
+
+    from gpdwarp.kernels.sph import evaluate_wendland_forms
+
+    h = 2.4e-3
+    r = np.linspace(0.0, 2.1 * h, 200).astype(np.float32)
+    out = wp.zeros(r.size, dtype=wp.vec4)
+    wp.launch(evaluate_wendland_forms, dim=r.size, inputs=[wp.array(r), h], outputs=[out], device="cpu")
+    w, slope, w_ref, slope_ref = out.numpy().T
+    assert np.abs(w - w_ref).max() <= 1e-5 * w_ref.max()
+    assert np.abs(slope - slope_ref).max() <= 1e-5 * slope_ref.max()
+    assert w[r >= 2.0 * h].max() == 0.0 and slope[r >= 2.0 * h].max() == 0.0
