@@ -32,8 +32,8 @@ neighbours = 216 B per particle; the polynomial and its square root cost about 1
 kernel's time (docs/benchmarks.md, docs/experiments/kernel_timing.py), a trade made
 for the memory goal of docs/benchmarks.md. The polynomial is evaluated from q and 1/h
 (sph.wendland_c2_value_and_slope) and the current distance enters through one reciprocal
-square root: without fast math every division is a division, and these save 3-5% of the
-kernel (docs/benchmarks.md).
+square root: without fast math every division is a division, and these save about 5% of the
+kernel (docs/benchmarks.md, docs/experiments/force_kernel_ab.py).
 """
 
 import warp as wp
