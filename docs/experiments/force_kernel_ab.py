@@ -14,7 +14,6 @@ import importlib.util
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,7 @@ wp.config.quiet = True
 from gpdwarp.kernels import forces as current  # noqa: E402
 from gpdwarp.scenarios.ucs import UCS  # noqa: E402
 from gpdwarp.solver import GPDSolver  # noqa: E402
+from timing import best  # noqa: E402  (docs/experiments/timing.py)
 
 rev = sys.argv[1]
 threads = int(sys.argv[2]) if len(sys.argv) > 2 else 1
@@ -53,15 +53,6 @@ for name, module in kernels.items():
     module.launch_forces(model, solver, state, out[name])
 a, b = (v.numpy() for v in out.values())
 print(f"largest force difference / largest force: {np.abs(a - b).max() / np.abs(a).max():.2e}")
-
-
-def best(fn, repeat=5):
-    t = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        t = min(t, time.perf_counter() - t0)
-    return t
 
 
 times = {name: [] for name in kernels}

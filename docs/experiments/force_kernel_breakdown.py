@@ -9,7 +9,6 @@ rounds so that the machine's drift hits them alike:
     .venv/bin/python docs/experiments/force_kernel_breakdown.py     # ~1 minute
 """
 
-import time
 
 import numpy as np
 import warp as wp
@@ -19,6 +18,7 @@ wp.config.quiet = True
 from gpdwarp.kernels import forces as force_kernels  # noqa: E402
 from gpdwarp.scenarios.ucs import UCS  # noqa: E402
 from gpdwarp.solver import GPDSolver  # noqa: E402
+from timing import best  # noqa: E402  (docs/experiments/timing.py)
 
 model, _ = UCS({"dx": 0.001}).build("cpu")
 solver = GPDSolver(model, damage=True, threads=1)
@@ -33,19 +33,10 @@ variants = {"full": (hourglass, viscosity), "no viscosity": (hourglass, 0.0), "n
             "neither": (0.0, 0.0)}
 
 
-def best(fn, repeat=4):
-    t = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        t = min(t, time.perf_counter() - t0)
-    return t
-
-
 times = {k: float("inf") for k in variants}
 for _ in range(4):
     for name, (solver.hourglass_alpha, solver.viscosity_alpha) in variants.items():
-        times[name] = min(times[name], best(lambda: force_kernels.launch_forces(model, solver, state, force)))
+        times[name] = min(times[name], best(lambda: force_kernels.launch_forces(model, solver, state, force), repeat=4))
 print(f"{model.particle_count} particles, {model.pair_count / model.particle_count:.1f} neighbours each, one thread")
 for name, t in times.items():
     print(f"{name:13s} {t * 1e3:7.1f} ms  {t / model.pair_count * 1e9:5.1f} ns per pair")
