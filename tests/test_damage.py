@@ -213,3 +213,37 @@ def test_failure_dissipates_the_strain_energy_the_particle_held(device, release_
           f"energy imbalance {imbalance:+.4f} psi V")
     assert dissipated[centre] == pytest.approx(expected, rel=tolerance)
     assert abs(imbalance) < 0.05
+
+
+def test_scene_without_damage_launches_no_damage_or_contact_kernel(device, monkeypatch):
+    """A scene pays only for the physics it enables: an elastic solver never launches the
+    interaction-factor, energy-before-reform or particle-contact kernels, while a fracture solver
+    with a failed particle launches all three (the same steps, recorded through warp.launch)."""
+    import warp as wp
+
+    launched = []
+    real_launch = wp.launch
+
+    def recording_launch(kernel, *args, **kwargs):
+        launched.append(kernel.key)
+        return real_launch(kernel, *args, **kwargs)
+
+    monkeypatch.setattr(wp, "launch", recording_launch)
+    fracture_only = {"compute_interaction_factor", "compute_energy_before_reform", "apply_particle_contact"}
+    seen = {}
+    for damage in (False, True):
+        model, solver = block((0.012, 0.012, 0.012), 2.0e-3, device, damage=damage)
+        a, b = model.state(), model.state()
+        if damage:
+            d = np.zeros(model.particle_count, dtype=np.int32)
+            d[model.particle_count // 2] = 1
+            a.particle_damage.assign(d)
+            solver.reset_caches(a)
+        launched.clear()
+        dt = solver.stable_time_step()
+        for _ in range(3):
+            solver.step(a, b, dt)
+            a, b = b, a
+        seen[damage] = set(launched)
+    assert not (seen[False] & fracture_only), seen[False]
+    assert fracture_only <= seen[True], seen[True]

@@ -1,0 +1,83 @@
+"""What the CPU executes per neighbour pair in the force kernel, against the speed goal's budget (docs/benchmarks.md).
+
+Loads kernels/forces.py on the CPU, disassembles the object file Warp compiled for it (its kernel
+cache; `objdump` from binutils), finds the kernel's loops by their backward jumps and counts, in
+the largest two (the pair loop with and without damage), the instructions, the packed (SIMD) and
+fused multiply-add ones, those with a stack operand (register spills) and the integer index
+arithmetic (sign extensions and multiplications by an array's stride). It then times the kernel
+on one thread at 60k particles (the bench's 60k specimen under uniform strain, random velocities)
+and sets cycles per pair, at the clock /proc/cpuinfo reports, against the budget the goal of
+2.5 M particle-steps per second on two cores leaves for the whole step.
+
+    .venv/bin/python docs/experiments/force_kernel_asm.py      # ~1 minute
+"""
+
+import collections
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+wp.config.quiet = True
+
+from gpdwarp.kernels import forces  # noqa: E402
+from gpdwarp.scenarios.ucs import UCS  # noqa: E402
+from gpdwarp.solver import GPDSolver  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import best  # noqa: E402  (docs/experiments/timing.py)
+
+GOAL_PARTICLE_STEPS = 2.5e6
+CORES = 2
+
+model, _ = UCS({"dx": 0.001}).build("cpu")
+solver = GPDSolver(model, damage=True, threads=1)
+state = model.state()
+X = model.reference_positions_host.astype(np.float64)
+state.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
+state.particle_velocity.assign(np.random.default_rng(0).normal(0.0, 0.1, X.shape).astype(np.float32))
+solver.update_forces(state)  # loads (compiles) the module
+
+module = forces.compute_forces.module
+objects = sorted((Path(wp.config.kernel_cache_dir) / module.get_module_identifier(block_dim=1)).glob("*.o"))
+if not objects:
+    sys.exit(f"force_kernel_asm: no object file in {Path(wp.config.kernel_cache_dir) / module.get_module_identifier(block_dim=1)}")
+asm = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(objects[0])], check=True,
+                     capture_output=True, text=True).stdout
+ins = []
+for line in asm.splitlines():
+    m = re.match(r"\s+([0-9a-f]+):\s+(\S+)\s*(.*)", line)
+    if m:
+        ins.append((int(m.group(1), 16), m.group(2), m.group(3)))
+loops = []
+for address, op, args in ins:
+    m = re.match(r"([0-9a-f]+) <", args)
+    if op.startswith("j") and m and int(m.group(1), 16) < address:
+        start = int(m.group(1), 16)
+        loops.append([x for x in ins if start <= x[0] <= address])
+loops.sort(key=len, reverse=True)
+print(f"{objects[0].name}: {len(ins)} instructions, {len(loops)} backward jumps")
+print("| loop | instructions | packed (SIMD) | FMA | stack operand | index arithmetic (movslq, imul) |")
+print("|---|---|---|---|---|---|")
+for k, body in enumerate(loops[:2]):
+    ops = collections.Counter(op for _, op, _ in body)
+    packed = sum(1 for _, op, a in body if op.endswith(("ps", "pd")) and not op.startswith("vxorps") or re.search(r"[yz]mm", a))
+    fma = sum(n for op, n in ops.items() if "fmadd" in op or "fmsub" in op)
+    stack = sum(1 for _, _, a in body if "(%rsp)" in a)
+    index = ops["movslq"] + ops["imul"] + ops["cltq"]
+    print(f"| {k + 1} | {len(body)} | {packed} | {fma} | {stack} | {index} |")
+
+t = min(best(lambda: forces.launch_forces(model, solver, state, state.particle_force)) for _ in range(3))
+ns_pair = t / model.pair_count * 1e9
+mhz = [float(line.split(":")[1]) for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("cpu MHz")]
+ghz = (sum(mhz) / len(mhz) / 1e3) if mhz else 2.0
+pairs_per_particle = model.pair_count / model.particle_count
+budget = CORES * ghz * 1e9 / (GOAL_PARTICLE_STEPS * pairs_per_particle)
+print(f"\nforce kernel, one thread, 60k particles ({pairs_per_particle:.1f} pairs each): {t * 1e3:.1f} ms, "
+      f"{ns_pair:.1f} ns = {ns_pair * ghz:.0f} cycles per pair at {ghz:.2f} GHz; "
+      f"{len(loops[0]) / (ns_pair * ghz):.1f} loop instructions per cycle if all of the largest loop ran")
+print(f"budget of the 2.5 M particle-steps/s goal on {CORES} cores: {budget:.0f} cycles per pair for the whole step "
+      f"(every kernel); the force kernel alone takes {ns_pair * ghz / budget:.1f} x that")
