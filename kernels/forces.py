@@ -41,7 +41,15 @@ import warp as wp
 from gpdwarp.kernels.launch import launch_split
 from gpdwarp.kernels.sph import wendland_c2_value_and_slope
 
-wp.set_module_options({"enable_backward": False})
+# Warp's default CPU flags (wp.config.cpu_compiler_flags) cap LLVM's SLP vectoriser at a
+# recursion depth of 4, which keeps compile times short. Without the cap it packs more of this
+# kernel's 3x3 matrix arithmetic into SIMD instructions: 10% faster on one and two threads,
+# bit-identical forces (docs/experiments/force_kernel_flags.py, docs/benchmarks.md). The stress
+# kernel gets slower without it (12-16%), so only this module lifts it. CUDA ignores CPU flags.
+SLP_DEPTH_CAP = " -mllvm=-slp-recursion-max-depth=4"
+CPU_COMPILER_FLAGS = (wp.config.cpu_compiler_flags or "-march=native").replace(SLP_DEPTH_CAP, "")
+
+wp.set_module_options({"enable_backward": False, "cpu_compiler_flags": CPU_COMPILER_FLAGS})
 
 
 @wp.kernel
