@@ -45,7 +45,8 @@ from gpdwarp.kernels.sph import wendland_c2_value_and_slope
 # recursion depth of 4, which keeps compile times short. Without the cap it packs more of this
 # kernel's 3x3 matrix arithmetic into SIMD instructions: 10% faster on one and two threads,
 # bit-identical forces (docs/experiments/force_kernel_flags.py, docs/benchmarks.md). The stress
-# kernel gets slower without it (13-17%, docs/experiments/stress_kernel_flags.py), so only this module lifts it. CUDA ignores CPU flags.
+# kernel gets slower without it (13-17%, docs/experiments/stress_kernel_flags.py), so only this
+# module lifts it. CUDA ignores CPU flags.
 SLP_DEPTH_CAP = " -mllvm=-slp-recursion-max-depth=4"
 CPU_COMPILER_FLAGS = (wp.config.cpu_compiler_flags or "-march=native").replace(SLP_DEPTH_CAP, "")
 
