@@ -3,7 +3,8 @@
 Times each kernel of a step, the whole fracture step (damage check and particle contact
 active, as after the first failure) and the elastic-only step, a floor (the cheapest pass
 over every neighbour pair), and the NumPy reference of the elastic step. Prints ns per
-neighbour pair, particle-steps per second, bytes per particle and peak memory.
+neighbour pair, particle-steps per second, bytes per particle and peak memory. The timings
+the goals are judged on are taken in rounds interleaved over the sizes (run_bench).
 """
 
 from __future__ import annotations
@@ -71,79 +72,113 @@ def array_bytes(*objs, points: int = 0) -> int:
     return total
 
 
-def bench_size(label: str, dx: float, device, threads: int, repeat: int, numpy_reference: bool) -> dict:
-    from gpdwarp.scenarios.ucs import UCS
+ROUNDS = 3  # interleaved rounds of the goal timings (see run_bench)
 
-    scene = UCS({"dx": dx})
-    model, _ = scene.build(device)
-    n, pairs = model.particle_count, model.pair_count
-    fracture = GPDSolver(model, damage=True, threads=threads)
-    elastic = GPDSolver(model, damage=False, threads=threads)
-    a, b = model.state(), model.state()
-    dt = fracture.stable_time_step()
-    # a realistic strain state, then contact switched on as after the first failure
-    X = model.reference_positions_host.astype(np.float64)
-    a.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
-    fracture.update_forces(a)
-    fracture.contact_active = True
-    t_new = a.time + dt
-    times = {}
-    times["neighbour_build"] = _timeit(
-        lambda: neighbour_kernels.build_neighbour_list(model.particle_reference_position, model.support_radius, device),
-        device, max(1, repeat // 10))
 
-    def all_corrections():
-        fracture.particle_dirty.fill_(1)
-        correction_kernels.launch_correction(model, fracture)
+class SizeBench:
+    """One size of the benchmark: its model and solvers, the per-kernel timings (taken at setup),
+    and the three timings the goals are judged on (the fracture step, the elastic step and the
+    floor pass), taken in rounds by `time_round` so that run_bench can interleave them with the
+    other sizes'."""
 
-    times["correction_matrices"] = _timeit(all_corrections, device, repeat)
-    times["interaction_factor"] = _timeit(lambda: damage_kernels.launch_interaction_factor(model, fracture, a, t_new), device, repeat)
-    times["deformation_and_stress_with_damage_check"] = _timeit(
-        lambda: stress_kernels.launch_stress(model, fracture, a, b, t_new, dt), device, repeat)
-    times["deformation_and_stress_elastic"] = _timeit(
-        lambda: stress_kernels.launch_stress(model, elastic, a, b, t_new, dt), device, repeat)
-    times["stress_divergence_hourglass_viscosity"] = _timeit(
-        lambda: force_kernels.launch_forces(model, fracture, b, b.particle_force), device, repeat)
-    times["plane_contact"] = _timeit(lambda: contact_kernels.launch_plane_contact(model, b, t_new, dt), device, repeat)
-    times["particle_contact"] = _timeit(lambda: contact_kernels.launch_particle_contact(model, fracture, b), device, repeat)
-    times["integration"] = _timeit(lambda: (integrate_kernels.launch_kick_drift(model, a, b, dt),
-                                            integrate_kernels.launch_kick(model, fracture, a, b, dt)), device, repeat)
+    def __init__(self, label: str, dx: float, device, threads: int, repeat: int, numpy_reference: bool):
+        from gpdwarp.scenarios.ucs import UCS
 
-    def fracture_step():
-        fracture.step(a, b, dt)
+        self.label, self.dx, self.device, self.threads, self.repeat = label, dx, device, threads, repeat
+        scene = UCS({"dx": dx})
+        model, _ = scene.build(device)
+        self.model = model
+        fracture = GPDSolver(model, damage=True, threads=threads)
+        elastic = GPDSolver(model, damage=False, threads=threads)
+        a, b = model.state(), model.state()
+        self.fracture, self.elastic, self.a, self.b = fracture, elastic, a, b
+        dt = fracture.stable_time_step()
+        self.dt = dt
+        # a realistic strain state, then contact switched on as after the first failure
+        X = model.reference_positions_host.astype(np.float64)
+        a.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
+        fracture.update_forces(a)
+        fracture.contact_active = True
+        t_new = a.time + dt
+        times = {}
+        times["neighbour_build"] = _timeit(
+            lambda: neighbour_kernels.build_neighbour_list(model.particle_reference_position, model.support_radius, device),
+            device, max(1, repeat // 10))
 
-    def elastic_step():
-        elastic.step(a, b, dt)
+        def all_corrections():
+            fracture.particle_dirty.fill_(1)
+            correction_kernels.launch_correction(model, fracture)
 
-    times["fracture_step"] = _timeit(fracture_step, device, repeat)
-    times["elastic_step"] = _timeit(elastic_step, device, repeat)
-    values = wp.array(X.astype(np.float32), dtype=wp.vec3, device=device)
-    out = wp.zeros_like(values)
-    times["floor_pair_pass"] = _timeit(lambda: launch_split(
-        floor_kernels.pair_pass_floor, model, threads, [model.neighbour_offsets, model.neighbour_indices, values], [out]),
-        device, repeat)
-    result = {
-        "size": label, "dx": dx, "particles": n, "pairs": pairs, "neighbours_per_particle": pairs / n,
-        "device": str(device), "threads": threads if not device.is_cuda else None,
-        "seconds": times,
-        "ns_per_pair": {k: v / pairs * 1e9 for k, v in times.items()},
-        "fracture_particle_steps_per_second": n / times["fracture_step"],
-        "elastic_particle_steps_per_second": n / times["elastic_step"],
-        "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
-        "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
-        "bytes_per_particle": array_bytes(model, a, b, fracture, points=n) / n,
-    }
-    if numpy_reference:
-        from gpdwarp.reference_numpy import NumpyElasticStep
+        times["correction_matrices"] = _timeit(all_corrections, device, repeat)
+        times["interaction_factor"] = _timeit(lambda: damage_kernels.launch_interaction_factor(model, fracture, a, t_new), device, repeat)
+        times["deformation_and_stress_with_damage_check"] = _timeit(
+            lambda: stress_kernels.launch_stress(model, fracture, a, b, t_new, dt), device, repeat)
+        times["deformation_and_stress_elastic"] = _timeit(
+            lambda: stress_kernels.launch_stress(model, elastic, a, b, t_new, dt), device, repeat)
+        times["stress_divergence_hourglass_viscosity"] = _timeit(
+            lambda: force_kernels.launch_forces(model, fracture, b, b.particle_force), device, repeat)
+        times["plane_contact"] = _timeit(lambda: contact_kernels.launch_plane_contact(model, b, t_new, dt), device, repeat)
+        times["particle_contact"] = _timeit(lambda: contact_kernels.launch_particle_contact(model, fracture, b), device, repeat)
+        times["integration"] = _timeit(lambda: (integrate_kernels.launch_kick_drift(model, a, b, dt),
+                                                integrate_kernels.launch_kick(model, fracture, a, b, dt)), device, repeat)
+        self.times = times
+        values = wp.array(X.astype(np.float32), dtype=wp.vec3, device=device)
+        out = wp.zeros_like(values)
+        self.goal_timings = {
+            "fracture_step": lambda: fracture.step(a, b, dt),
+            "elastic_step": lambda: elastic.step(a, b, dt),
+            "floor_pair_pass": lambda: launch_split(
+                floor_kernels.pair_pass_floor, model, threads, [model.neighbour_offsets, model.neighbour_indices, values],
+                [out]),
+        }
+        for fn in self.goal_timings.values():
+            fn()  # first call outside the timing
+        self.rounds = {k: [] for k in self.goal_timings}
+        self.numpy_seconds = None
+        if numpy_reference:
+            from gpdwarp.reference_numpy import NumpyElasticStep
 
-        ref = NumpyElasticStep(model, fracture.hourglass_alpha)
-        u = a.particle_displacement.numpy().astype(np.float64)
-        t0 = time.perf_counter()
-        ref.forces(u)
-        t_ref = time.perf_counter() - t0
-        result["numpy_elastic_step_seconds"] = t_ref
-        result["speedup_over_numpy"] = t_ref / times["elastic_step"]
-    return result
+            ref = NumpyElasticStep(model, fracture.hourglass_alpha)
+            u = a.particle_displacement.numpy().astype(np.float64)
+            self._numpy_step = lambda: ref.forces(u)
+
+    def time_round(self) -> None:
+        """One round of the goal timings: each the mean of `repeat` calls, one after the other
+        (and the NumPy reference's single call, which takes seconds)."""
+        for k, fn in self.goal_timings.items():
+            wp.synchronize_device(self.device)
+            t0 = time.perf_counter()
+            for _ in range(self.repeat):
+                fn()
+            wp.synchronize_device(self.device)
+            self.rounds[k].append((time.perf_counter() - t0) / self.repeat)
+        if hasattr(self, "_numpy_step"):
+            t0 = time.perf_counter()
+            self._numpy_step()
+            t = time.perf_counter() - t0
+            self.numpy_seconds = t if self.numpy_seconds is None else min(self.numpy_seconds, t)
+
+    def result(self) -> dict:
+        model, n, pairs = self.model, self.model.particle_count, self.model.pair_count
+        times = dict(self.times)
+        for k, values in self.rounds.items():
+            times[k] = min(values)
+        result = {
+            "size": self.label, "dx": self.dx, "particles": n, "pairs": pairs, "neighbours_per_particle": pairs / n,
+            "device": str(self.device), "threads": self.threads if not self.device.is_cuda else None,
+            "seconds": times,
+            "rounds_seconds": {k: list(v) for k, v in self.rounds.items()},
+            "ns_per_pair": {k: v / pairs * 1e9 for k, v in times.items()},
+            "fracture_particle_steps_per_second": n / times["fracture_step"],
+            "elastic_particle_steps_per_second": n / times["elastic_step"],
+            "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
+            "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
+            "bytes_per_particle": array_bytes(model, self.a, self.b, self.fracture, points=n) / n,
+        }
+        if self.numpy_seconds is not None:
+            result["numpy_elastic_step_seconds"] = self.numpy_seconds
+            result["speedup_over_numpy"] = self.numpy_seconds / times["elastic_step"]
+        return result
 
 
 def default_sizes(device) -> tuple[str, ...]:
@@ -156,7 +191,7 @@ def run_bench(device="cpu", sizes=None, threads=None, repeat=None, numpy_referen
     device = wp.get_device(device)
     sizes = sizes or default_sizes(device)
     threads = threads or default_threads()
-    results = []
+    benches = []
     for label in sizes:
         if device.is_cuda:
             reps = repeat or 20  # a step takes milliseconds there even at 1M particles
@@ -164,8 +199,18 @@ def run_bench(device="cpu", sizes=None, threads=None, repeat=None, numpy_referen
             reps = repeat or {"7.5k": 50, "60k": 10, "480k": 3}.get(label, 2)
         with wp.ScopedDevice(device):
             # the NumPy reference is a CPU code: timed at the two small sizes only (3 s a step at 60k)
-            results.append(bench_size(label, SIZES[label], device, threads, reps,
-                                      numpy_reference and label in ("7.5k", "60k")))
+            benches.append(SizeBench(label, SIZES[label], device, threads, reps,
+                                     numpy_reference and label in ("7.5k", "60k")))
+    # The goals are judged on ratios of timings: step / floor and elastic / fracture within a
+    # size, the cost per particle-step between sizes. This machine's speed drifts by up to 2x
+    # within minutes, so those timings are taken in rounds, every size and every quantity once
+    # per round, and each keeps its best round: what a ratio compares was measured in the same
+    # minutes.
+    for _ in range(ROUNDS):
+        for bench in benches:
+            with wp.ScopedDevice(device):
+                bench.time_round()
+    results = [bench.result() for bench in benches]
     return {
         "machine": {"platform": platform.platform(), "processor": platform.processor(), "cpu": _cpu_name(),
                     "device": str(device), "device_name": device.name, "warp": wp.__version__},
@@ -202,6 +247,10 @@ def format_report(report: dict) -> str:
         if "speedup_over_numpy" in r:
             text += f"; NumPy reference {r['numpy_elastic_step_seconds'] * 1e3:.0f} ms/step, speed-up {r['speedup_over_numpy']:.1f}x"
         lines.append(text)
+    for r in report["results"]:
+        if "rounds_seconds" in r:
+            spread = "; ".join(f"{k} " + " / ".join(f"{t * 1e3:.2f}" for t in v) for k, v in r["rounds_seconds"].items())
+            lines.append(f"{r['size']} rounds (ms, the best one counts): {spread}")
     per = [r["seconds"]["fracture_step"] / r["particles"] for r in report["results"]]
     if len(per) > 1:
         lines.append(f"cost per particle-step at {report['results'][-1]['size']} / at {report['results'][0]['size']}: {per[-1] / per[0]:.2f}")
@@ -276,7 +325,9 @@ def markdown_report(report: dict, command: str, previous: str | None = None, gpu
         "# Benchmarks", "",
         f"Produced by `{command}`; the machine: {report['machine']['cpu']}, {report['machine']['platform']}, "
         f"warp {report['machine']['warp']}, device {report['machine']['device']}. Times are the best of three "
-        "means; ns per pair divide by the neighbour pairs of the model. The fracture step has the damage check and "
+        "means; the fracture step, the elastic step and the floor pass (the goals' timings) are taken in three "
+        "rounds interleaved over all sizes, so that the ratios compare timings of the same minutes. ns per pair "
+        "divide by the neighbour pairs of the model. The fracture step has the damage check and "
         "particle contact on (as after the first failure); the elastic step neither.", "",
         "```", format_report(report), "```", "",
         goals_table(report),
