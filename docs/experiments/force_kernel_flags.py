@@ -10,7 +10,7 @@ clang's -ffast-math, which also fuses multiplies and adds. -ffast-math is measur
 proposed: it lets the compiler assume that no NaN or infinity occurs, which the solver's guards
 rely on seeing.
 
-    .venv/bin/python docs/experiments/force_kernel_flags.py [THREADS]    # ~2 minutes (compiles five modules)
+    .venv/bin/python docs/experiments/force_kernel_flags.py [THREADS]    # ~2 minutes (compiles four modules)
 """
 
 import importlib.util
@@ -32,11 +32,11 @@ CPU_COMPILER_FLAGS = current.CPU_COMPILER_FLAGS
 
 COMMITTED = 'wp.set_module_options({"enable_backward": False, "cpu_compiler_flags": CPU_COMPILER_FLAGS})'
 VARIANTS = {
-    "Warp's default flags (SLP depth capped at 4)": {"cpu_compiler_flags": wp.config.cpu_compiler_flags},
+    "Warp's default flags (SLP depth capped at 4; this kernel before 2026-12-15 #5)": {
+        "cpu_compiler_flags": wp.config.cpu_compiler_flags},
     "-march=native (LLVM's defaults)": {"cpu_compiler_flags": "-march=native"},
     "-O3": {"optimization_level": 3, "cpu_compiler_flags": CPU_COMPILER_FLAGS},
     "-ffast-math": {"cpu_compiler_flags": CPU_COMPILER_FLAGS + " -ffast-math"},
-    "-O3 -ffast-math": {"optimization_level": 3, "cpu_compiler_flags": CPU_COMPILER_FLAGS + " -ffast-math"},
 }
 
 threads = int(sys.argv[1]) if len(sys.argv) > 1 else 1
