@@ -22,9 +22,7 @@ import warp as wp
 wp.config.quiet = True
 
 from gpdwarp.kernels import forces as current  # noqa: E402
-from gpdwarp.scenarios.ucs import UCS  # noqa: E402
-from gpdwarp.solver import GPDSolver  # noqa: E402
-from timing import best  # noqa: E402  (docs/experiments/timing.py)
+from timing import best, strained_specimen  # noqa: E402  (docs/experiments/timing.py)
 
 rev = sys.argv[1]
 threads = int(sys.argv[2]) if len(sys.argv) > 2 else 1
@@ -40,13 +38,7 @@ spec = importlib.util.spec_from_file_location("old_forces", tmp / "old_forces.py
 old = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(old)
 
-model, _ = UCS({"dx": 0.001}).build("cpu")
-solver = GPDSolver(model, damage=True, threads=threads)
-state = model.state()
-X = model.reference_positions_host.astype(np.float64)
-state.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
-state.particle_velocity.assign(np.random.default_rng(0).normal(0.0, 0.1, X.shape).astype(np.float32))
-solver.update_forces(state)
+model, solver, state = strained_specimen(threads=threads)
 out = {"this checkout": wp.zeros_like(state.particle_force), rev: wp.zeros_like(state.particle_force)}
 kernels = {"this checkout": current, rev: old}
 for name, module in kernels.items():

@@ -18,28 +18,19 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import warp as wp
 
 wp.config.quiet = True
 
 from gpdwarp.kernels import forces  # noqa: E402
-from gpdwarp.scenarios.ucs import UCS  # noqa: E402
-from gpdwarp.solver import GPDSolver  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from timing import best  # noqa: E402  (docs/experiments/timing.py)
+from timing import best, strained_specimen  # noqa: E402  (docs/experiments/timing.py)
 
 GOAL_PARTICLE_STEPS = 2.5e6
 CORES = 2
 
-model, _ = UCS({"dx": 0.001}).build("cpu")
-solver = GPDSolver(model, damage=True, threads=1)
-state = model.state()
-X = model.reference_positions_host.astype(np.float64)
-state.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
-state.particle_velocity.assign(np.random.default_rng(0).normal(0.0, 0.1, X.shape).astype(np.float32))
-solver.update_forces(state)  # loads (compiles) the module
+model, solver, state = strained_specimen(threads=1)  # loads (compiles) the module
 
 module = forces.compute_forces.module
 objects = sorted((Path(wp.config.kernel_cache_dir) / module.get_module_identifier(block_dim=1)).glob("*.o"))

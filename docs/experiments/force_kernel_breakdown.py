@@ -10,23 +10,14 @@ rounds so that the machine's drift hits them alike:
 """
 
 
-import numpy as np
 import warp as wp
 
 wp.config.quiet = True
 
 from gpdwarp.kernels import forces as force_kernels  # noqa: E402
-from gpdwarp.scenarios.ucs import UCS  # noqa: E402
-from gpdwarp.solver import GPDSolver  # noqa: E402
-from timing import best  # noqa: E402  (docs/experiments/timing.py)
+from timing import best, strained_specimen  # noqa: E402  (docs/experiments/timing.py)
 
-model, _ = UCS({"dx": 0.001}).build("cpu")
-solver = GPDSolver(model, damage=True, threads=1)
-state = model.state()
-X = model.reference_positions_host.astype(np.float64)
-state.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
-state.particle_velocity.assign(np.random.default_rng(0).normal(0.0, 0.1, X.shape).astype(np.float32))
-solver.update_forces(state)
+model, solver, state = strained_specimen(threads=1)
 force = wp.zeros_like(state.particle_force)
 hourglass, viscosity = solver.hourglass_alpha, solver.viscosity_alpha
 variants = {"full": (hourglass, viscosity), "no viscosity": (hourglass, 0.0), "no hourglass": (0.0, viscosity),

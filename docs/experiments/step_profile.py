@@ -10,23 +10,18 @@ solver and of a fracture solver (contact on, as after the first failure), twice 
 import sys
 import time
 
-import numpy as np
 import warp as wp
 
 wp.config.quiet = True
 
 import gpdwarp.solver as solver_module  # noqa: E402
-from gpdwarp.scenarios.ucs import UCS  # noqa: E402
 from gpdwarp.solver import GPDSolver  # noqa: E402
+from timing import strained_specimen  # noqa: E402  (docs/experiments/timing.py)
 
 threads = int(sys.argv[1]) if len(sys.argv) > 1 else None
-model, _ = UCS({"dx": 0.001}).build("cpu")
-fracture = GPDSolver(model, damage=True, threads=threads)
+model, fracture, a = strained_specimen(threads=threads, random_velocities=False)
 elastic = GPDSolver(model, damage=False, threads=threads)
-a, b = model.state(), model.state()
-X = model.reference_positions_host.astype(np.float64)
-a.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
-fracture.update_forces(a)
+b = model.state()
 fracture.contact_active = True
 dt = fracture.stable_time_step()
 
