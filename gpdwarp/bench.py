@@ -93,7 +93,6 @@ class SizeBench:
         a, b = model.state(), model.state()
         self.fracture, self.elastic, self.a, self.b = fracture, elastic, a, b
         dt = fracture.stable_time_step()
-        self.dt = dt
         # a realistic strain state, then contact switched on as after the first failure
         X = model.reference_positions_host.astype(np.float64)
         a.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
@@ -135,6 +134,7 @@ class SizeBench:
             fn()  # first call outside the timing
         self.rounds = {k: [] for k in self.goal_timings}
         self.numpy_seconds = None
+        self._numpy_step = None
         if numpy_reference:
             from gpdwarp.reference_numpy import NumpyElasticStep
 
@@ -152,7 +152,7 @@ class SizeBench:
                 fn()
             wp.synchronize_device(self.device)
             self.rounds[k].append((time.perf_counter() - t0) / self.repeat)
-        if hasattr(self, "_numpy_step"):
+        if self._numpy_step is not None:
             t0 = time.perf_counter()
             self._numpy_step()
             t = time.perf_counter() - t0

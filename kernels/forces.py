@@ -44,7 +44,7 @@ from gpdwarp.kernels.sph import wendland_c2_value_and_slope
 # Warp's default CPU flags (wp.config.cpu_compiler_flags) cap LLVM's SLP vectoriser at a
 # recursion depth of 4, which keeps compile times short. Without the cap it packs more of this
 # kernel's 3x3 matrix arithmetic into SIMD instructions, and -O3 (Warp's CPU default is -O2)
-# adds 3%: together 0.86 of the time with Warp's defaults on one and two threads, bit-identical
+# adds 3%: together 0.83-0.88 of the time with Warp's defaults on one and two threads, bit-identical
 # forces (docs/experiments/force_kernel_flags.py, docs/benchmarks.md). The stress kernel gets
 # slower without the cap (docs/experiments/stress_kernel_flags.py), so only this module lifts
 # it. CUDA ignores CPU flags and compiles at -O3 by default.
