@@ -73,6 +73,14 @@ def array_bytes(*objs, points: int = 0) -> int:
 
 
 ROUNDS = 3  # interleaved rounds of the goal timings (see run_bench)
+BENCH_STRAIN = (2.0e-4, -1.0e-3, 2.0e-4)  # uniform strain of the benchmarked state (x, y = load axis, z)
+
+
+def apply_bench_strain(model, state) -> np.ndarray:
+    """Give `state` the benchmark's uniform strain (u = BENCH_STRAIN * X); returns X [m], float64."""
+    X = model.reference_positions_host.astype(np.float64)
+    state.particle_displacement.assign((X * np.array(BENCH_STRAIN)).astype(np.float32))
+    return X
 
 
 class SizeBench:
@@ -94,8 +102,7 @@ class SizeBench:
         self.fracture, self.elastic, self.a, self.b = fracture, elastic, a, b
         dt = fracture.stable_time_step()
         # a realistic strain state, then contact switched on as after the first failure
-        X = model.reference_positions_host.astype(np.float64)
-        a.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
+        X = apply_bench_strain(model, a)
         fracture.update_forces(a)
         fracture.contact_active = True
         t_new = a.time + dt

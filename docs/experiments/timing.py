@@ -14,19 +14,19 @@ def best(fn, repeat=5):
 
 
 def strained_specimen(threads=None, damage=True, random_velocities=True):
-    """The bench's 60k specimen (ucs prism at dx = 1 mm) under a uniform strain (2e-4, -1e-3, 2e-4),
+    """The bench's 60k specimen (ucs prism at dx = 1 mm) under its uniform strain (gpdwarp.bench),
     with random velocities (normal, 0.1 m/s: about half the pairs approach, so the viscosity
     branch runs) unless told otherwise, and its forces evaluated: (model, solver, state)."""
     import numpy as np
-
     from gpdwarp.scenarios.ucs import UCS
+
+    from gpdwarp.bench import SIZES, apply_bench_strain
     from gpdwarp.solver import GPDSolver
 
-    model, _ = UCS({"dx": 0.001}).build("cpu")
+    model, _ = UCS({"dx": SIZES["60k"]}).build("cpu")
     solver = GPDSolver(model, damage=damage, threads=threads)
     state = model.state()
-    X = model.reference_positions_host.astype(np.float64)
-    state.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
+    X = apply_bench_strain(model, state)
     if random_velocities:
         state.particle_velocity.assign(np.random.default_rng(0).normal(0.0, 0.1, X.shape).astype(np.float32))
     solver.update_forces(state)
