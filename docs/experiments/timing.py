@@ -18,9 +18,9 @@ def strained_specimen(threads=None, damage=True, random_velocities=True):
     with random velocities (normal, 0.1 m/s: about half the pairs approach, so the viscosity
     branch runs) unless told otherwise, and its forces evaluated: (model, solver, state)."""
     import numpy as np
-    from gpdwarp.scenarios.ucs import UCS
 
     from gpdwarp.bench import SIZES, apply_bench_strain
+    from gpdwarp.scenarios.ucs import UCS
     from gpdwarp.solver import GPDSolver
 
     model, _ = UCS({"dx": SIZES["60k"]}).build("cpu")
