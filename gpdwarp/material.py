@@ -19,6 +19,14 @@ class Material:
         sigma_c: uniaxial compressive strength of an intact particle [Pa]; the Weibull
             scale lambda_0 when the specimen is heterogeneous.
         hb_m, hb_s: Hoek-Brown m and s [-].
+        fracture_toughness: mode I fracture toughness K_IC [Pa m^0.5] of the pair damage law
+            (kernels/pairs.py); 1.5 MPa m^0.5 is a mid-range value for marble (Atkinson and
+            Meredith 1987, table 11.8: 0.6-2.6 MPa m^0.5 for marbles); the paper gives none.
+            Mode I fracture energy G_I = K_IC^2 / E = 70 J/m^2.
+        shear_fracture_energy: G_II [J/m^2] of the pair law's shear facets. The shear fracture
+            energy of intact rock from post-failure curves is 1e3-1e4 J/m^2 and grows with
+            confinement (Wong 1982, Westerly granite); 3e3 J/m^2, the geometric middle of that
+            range, for the unconfined specimens of this project (docs/fracture.md shows 1e3 and 1e4).
     """
 
     density: float = 2650.0
@@ -27,6 +35,8 @@ class Material:
     sigma_c: float = 200.0e6
     hb_m: float = 25.0
     hb_s: float = 0.86
+    fracture_toughness: float = 1.5e6
+    shear_fracture_energy: float = 3.0e3
 
     @property
     def lame_lambda(self) -> float:
@@ -73,6 +83,25 @@ class Material:
         """(sigma_c / 2)(sqrt(m^2 + 4 s) - m) [Pa]."""
         return 0.5 * self.sigma_c * (math.sqrt(self.hb_m**2 + 4.0 * self.hb_s) - self.hb_m)
 
+    @property
+    def fracture_energy(self) -> float:
+        """Mode I fracture energy G_I = K_IC^2 / E [J/m^2]."""
+        return self.fracture_toughness**2 / self.youngs_modulus
+
+    @property
+    def tensile_strength_ratio(self) -> float:
+        """Hoek-Brown uniaxial tensile strength / sigma_c [-] (it scales with sigma_c)."""
+        return 0.5 * (math.sqrt(self.hb_m**2 + 4.0 * self.hb_s) - self.hb_m)
+
+    @property
+    def cohesion_ratio(self) -> float:
+        """Cohesion / sigma_c [-] of the Mohr-Coulomb tangent to the Hoek-Brown envelope at zero
+        confinement: c = UCS (1 - sin phi) / (2 cos phi), sin phi = (k - 1) / (k + 1),
+        k = d sigma_1 / d sigma_3 = 1 + m / (2 sqrt(s)) (Hoek and Brown 1997, the tangent form)."""
+        k = 1.0 + self.hb_m / (2.0 * math.sqrt(self.hb_s))
+        sin_phi = (k - 1.0) / (k + 1.0)
+        return math.sqrt(self.hb_s) * (1.0 - sin_phi) / (2.0 * math.sqrt(1.0 - sin_phi**2))
+
     def as_dict(self) -> dict:
         d = asdict(self)
         d.update(
@@ -83,5 +112,6 @@ class Material:
             bar_wave_speed=self.bar_wave_speed,
             shear_wave_speed=self.shear_wave_speed,
             rayleigh_wave_speed=self.rayleigh_wave_speed,
+            fracture_energy=self.fracture_energy,
         )
         return d

@@ -40,11 +40,12 @@ def reference_pairs(model) -> tuple[np.ndarray, np.ndarray]:
     return np.repeat(np.arange(model.particle_count), np.diff(off)), model.neighbour_indices.numpy()[: off[-1]].copy()
 
 
-def particle_contact_energy(model, host: dict, pairs: tuple | None = None) -> float:
+def particle_contact_energy(model, host: dict, pairs: tuple | None = None, reference_bonded: bool = False) -> float:
     """Penalty energy [J] of particle-particle contact (kernels/contact.py), sum over pairs of k (d_c - r)^2 / 2.
 
     Pairs closer than the contact distance d_c, except unbroken ones (both intact and
-    neighbours in the reference configuration), which the continuum handles. Searched among
+    neighbours in the reference configuration; with reference_bonded, as under the pair law, every
+    reference pair), which the continuum handles. Searched among
     the damaged particles and their reference neighbours (a k-d tree on the host): contact
     between intact free surfaces of two fragments far from any damage is left out.
     """
@@ -68,7 +69,9 @@ def particle_contact_energy(model, host: dict, pairs: tuple | None = None) -> fl
         return 0.0
     i, j = pairs[:, 0], pairs[:, 1]
     intact = ~damaged[which]
-    bonded = intact[i] & intact[j] & (np.sum((X[i] - X[j]) ** 2, axis=1) < model.support_radius**2)
+    bonded = np.sum((X[i] - X[j]) ** 2, axis=1) < model.support_radius**2
+    if not reference_bonded:
+        bonded &= intact[i] & intact[j]
     r = np.linalg.norm(x[i[~bonded]] - x[j[~bonded]], axis=1)
     return float(np.sum(0.5 * model.contact_stiffness * (model.contact_distance - r) ** 2))
 
@@ -110,8 +113,9 @@ class EnergyLedger:
     has been put in.
     """
 
-    def __init__(self, model):
+    def __init__(self, model, reference_bonded: bool = False):
         self.model = model
+        self.reference_bonded = reference_bonded
         self.initial_energy: float | None = None
         self.supplied = 0.0  # initial energy + external work at the last measure [J]
         self.records = 0
@@ -129,7 +133,7 @@ class EnergyLedger:
         elif self.records % CONTACT_ENERGY_EVERY == 0:
             if self._pairs is None:
                 self._pairs = reference_pairs(self.model)
-            self.pair_contact = particle_contact_energy(self.model, host, self._pairs)
+            self.pair_contact = particle_contact_energy(self.model, host, self._pairs, self.reference_bonded)
         self.records += 1
         pair_contact = self.pair_contact
         cylinder_contact = cylinder_contact_energy(self.model, host)

@@ -35,10 +35,13 @@ class Param:
     low_open: bool = False  # True: value must be > low (not >=)
     high_open: bool = False
     optional: bool = False  # None allowed (meaning "scene's choice")
+    choices: tuple = ()  # for kind=str: the accepted words
 
     def accepted(self) -> str:
         if self.kind is bool:
             return "true or false"
+        if self.kind is str:
+            return "one of " + ", ".join(self.choices)
         lo = "" if self.low is None else f"{self.low:g} {'<' if self.low_open else '<='} "
         hi = "" if self.high is None else f" {'<' if self.high_open else '<='} {self.high:g}"
         what = "an integer" if self.kind is int else "a finite number"
@@ -59,7 +62,7 @@ class Param:
             value = self._typed(raw)
         except (TypeError, ValueError, OverflowError):
             raise ParameterError(f"parameter '{name}' = {shown} is not {self.accepted()}") from None
-        if self.kind is not bool:
+        if self.kind not in (bool, str):
             bad_low = self.low is not None and (value <= self.low if self.low_open else value < self.low)
             bad_high = self.high is not None and (value >= self.high if self.high_open else value > self.high)
             if bad_low or bad_high:
@@ -67,6 +70,10 @@ class Param:
         return value
 
     def _typed(self, raw):
+        if self.kind is str:
+            if not isinstance(raw, str) or raw.strip().lower() not in self.choices:
+                raise ValueError
+            return raw.strip().lower()
         if self.kind is bool:
             if isinstance(raw, bool):
                 return raw
@@ -189,6 +196,8 @@ MATERIAL_PARAMS = {
     "sigma_c": Param(200.0e6, "Pa", "intact uniaxial compressive strength (Weibull scale)", low=0.0, low_open=True),
     "hb_m": Param(25.0, "-", "Hoek-Brown m", low=0.0, low_open=True),
     "hb_s": Param(0.86, "-", "Hoek-Brown s", low=0.0, high=1.0, low_open=True),
+    "fracture_toughness": Param(1.5e6, "Pa m^0.5", "mode I fracture toughness K_IC (pair law)", low=0.0, low_open=True),
+    "shear_fracture_energy": Param(3.0e3, "J/m^2", "shear fracture energy G_II (pair law)", low=0.0, low_open=True),
 }
 
 

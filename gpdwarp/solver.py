@@ -13,6 +13,7 @@ from gpdwarp.kernels import correction as correction_kernels
 from gpdwarp.kernels import damage as damage_kernels
 from gpdwarp.kernels import forces as force_kernels
 from gpdwarp.kernels import integrate as integrate_kernels
+from gpdwarp.kernels import pairs as pair_kernels
 from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.model import Model
 from gpdwarp.state import State
@@ -33,6 +34,15 @@ HOURGLASS_ALPHA = 0.1
 VISCOSITY_ALPHA = 0.2
 VISCOSITY_BETA = 0.0
 
+# damage laws (docs/fracture.md): "particle", the paper's section 2.2 read literally (a failed
+# particle is released and traction free, kernels/damage.py); "pair", per-pair cohesive crack
+# facets (kernels/pairs.py). The particle law stays the default until the pair law meets the
+# figures of docs/fracture.md ("The pair law"): it holds a single defect and makes one mode I
+# crack, but it still grinds the prism down after its peak, and at 20-40 m/s the cracked rock
+# keeps most of its strength to the strain cap
+DAMAGE_LAWS = ("particle", "pair")
+DEFAULT_DAMAGE_LAW = "particle"
+
 
 def default_threads() -> int:
     env = os.environ.get("GPDWARP_THREADS")
@@ -50,11 +60,13 @@ class GPDSolver:
     Args:
         model: the reference configuration.
         damage: evaluate the 3D Hoek-Brown criterion every step (elastic-brittle damage).
+        damage_law: what a failure does, one of DAMAGE_LAWS (default DEFAULT_DAMAGE_LAW).
         contact: particle-particle contact for damaged and separated particles (default: on
             with damage). It starts once the first particle has failed: the damage counter is
             read every CONTACT_CHECK_INTERVAL steps, so the step path stays free of host syncs.
         release_time: time [s] over which a failed particle's traction falls to zero (kernels/damage.py);
-            default dx / c_R, 0 for the instantaneous release of the paper's literal law.
+            default dx / c_R, 0 for the instantaneous release of the paper's literal law. Particle
+            law only.
         hourglass_alpha, viscosity_alpha, viscosity_beta: numerical stabilisation (see constants).
         threads: host threads for the pair kernels on the CPU (kernels/launch.py); default the
             GPDWARP_THREADS environment variable, else the number of cores available. Results
@@ -65,6 +77,7 @@ class GPDSolver:
         self,
         model: Model,
         damage: bool = False,
+        damage_law: str | None = None,
         contact: bool | None = None,
         release_time: float | None = None,
         hourglass_alpha: float = HOURGLASS_ALPHA,
@@ -74,6 +87,12 @@ class GPDSolver:
     ):
         self.model = model
         self.damage_enabled = bool(damage)
+        damage_law = DEFAULT_DAMAGE_LAW if damage_law is None else str(damage_law)
+        if damage_law not in DAMAGE_LAWS:
+            raise ValueError(f"damage_law = {damage_law!r} is not accepted: one of {', '.join(DAMAGE_LAWS)}")
+        self.damage_law = damage_law
+        # what the kernels branch on: 0 no damage, 1 the particle law, 2 the pair law
+        self.damage_law_code = 0 if not self.damage_enabled else (1 if damage_law == "particle" else 2)
         self.contact_enabled = self.damage_enabled if contact is None else bool(contact)
         if release_time is None:
             release_time = model.dx / model.material.rayleigh_wave_speed
@@ -98,6 +117,21 @@ class GPDSolver:
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
         # f V psi of the particles about to be re-formed, before it (kernels/stress.py); -1: none
         self.particle_energy_before_reform = wp.full(n if self.damage_enabled else 1, -1.0, dtype=float, device=d)
+        pair_law = self.damage_law_code == 2
+        m = max(model.pair_count, 1) if pair_law else 1
+        # the pair law's history (kernels/pairs.py), one entry per listed pair, both ends alike;
+        # a one-element stand-in under the other laws. Weights are double-buffered: the energy a
+        # change frees is evaluated with the old ones (GPDSolver.step).
+        self.pair_weight = wp.full(m, wp.vec2(1.0, 1.0), dtype=wp.vec2, device=d)
+        self.pair_weight_next = wp.full(m, wp.vec2(1.0, 1.0), dtype=wp.vec2, device=d)
+        self.pair_facet = wp.full(m, pair_kernels.NO_FACET, dtype=wp.int32, device=d)
+        self.pair_softening = wp.zeros(m, dtype=float, device=d)
+        self.pair_break_time = wp.full(m, -1.0, dtype=float, device=d)
+        self.particle_facet_normal = wp.zeros(n if pair_law else 1, dtype=wp.vec3, device=d)
+        self.particle_facet_strength = wp.zeros(n if pair_law else 1, dtype=wp.vec3, device=d)
+        self.particle_facet_flag = wp.zeros(n if pair_law else 1, dtype=wp.int32, device=d)
+        if pair_law:
+            self.particle_dirty.zero_()
         self.contact_active = False
         if self.contact_enabled:
             self.particle_position = wp.zeros(n, dtype=wp.vec3, device=d)
@@ -105,6 +139,18 @@ class GPDSolver:
             # on the CPU whatever the particle count
             dim = int(min(128, max(8, round(2.0 * n ** (1.0 / 3.0)))))
             self.contact_grid = wp.HashGrid(dim, dim, dim, device=d)
+
+    def output_arrays(self) -> dict:
+        """Host views of the solver-owned arrays that outputs read: the cut pairs of the particle
+        law (derived from the damage), the pair law's history (softening q, cutting facet, time
+        of breaking) and facet normals. Copy them before the next step."""
+        out = {"pair_broken": self.pair_broken.numpy()}
+        if self.damage_law_code == 2:
+            p = self.model.pair_count
+            out.update(pair_softening=self.pair_softening.numpy()[:p], pair_facet=self.pair_facet.numpy()[:p],
+                       pair_break_time=self.pair_break_time.numpy()[:p],
+                       particle_facet_normal=self.particle_facet_normal.numpy())
+        return out
 
     def stable_time_step(self) -> float:
         """CFL-limited step [s] from the P-wave speed."""
@@ -117,18 +163,24 @@ class GPDSolver:
     def update_forces(self, state: State) -> None:
         """Stress and forces at the state's displacement, without advancing time."""
         m = self.model
-        if self.damage_enabled:
-            damage_kernels.launch_interaction_factor(m, self, state, state.time)
-        correction_kernels.launch_correction(m, self)
         # the stress kernel reads the damage of every neighbour: it must not read the arrays it writes
         before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
                                  particle_damage_time=wp.clone(state.particle_damage_time),
+                                 particle_stress=wp.clone(state.particle_stress),
                                  particle_reform_energy=wp.clone(state.particle_reform_energy),
                                  particle_strain_energy=wp.clone(state.particle_strain_energy),
                                  particle_damage_dissipation=wp.clone(state.particle_damage_dissipation))
         # forces at a given state re-form to what the state implies: nothing to book
         self.particle_energy_before_reform.fill_(-1.0)
-        stress_kernels.launch_stress(m, self, before, state, state.time, 0.0)
+        if self.damage_law_code == 2:
+            self._ensure_correction()
+            stress_kernels.launch_stress_pairs(m, self, before, state, state.time)
+            pair_kernels.launch_assign_facet_pairs(m, self, state, state.time)
+        else:
+            if self.damage_enabled:
+                damage_kernels.launch_interaction_factor(m, self, state, state.time)
+            correction_kernels.launch_correction(m, self)
+            stress_kernels.launch_stress(m, self, before, state, state.time, 0.0)
         force_kernels.launch_forces(m, self, state, state.particle_force)
         contact_kernels.launch_plane_contact(m, state, state.time, 0.0)
         contact_kernels.launch_cylinder_contact(m, state, state.time, 0.0)
@@ -137,9 +189,35 @@ class GPDSolver:
             contact_kernels.launch_particle_contact(m, self, state)
         state.force_valid = True
 
+    def _ensure_correction(self) -> None:
+        """The pair law keeps the intact configuration's correction matrices: formed once."""
+        if not getattr(self, "_correction_formed", False):
+            self.particle_dirty.fill_(1)
+            correction_kernels.launch_correction(self.model, self)  # clears the flags
+            self._correction_formed = True
+
     def _update_contact_activity(self, state: State) -> None:
         if self.contact_enabled and not self.contact_active:
             self.contact_active = bool(np.any(state.particle_damage.numpy() != 0))
+
+    def _damage_and_stress(self, state_in: State, state_out: State, t_new: float, dt: float) -> None:
+        """Interaction factors or pair weights, correction matrices, stress and the damage check."""
+        m = self.model
+        if self.damage_law_code == 2:
+            self._ensure_correction()
+            # weights at the new displacement, then the energy the change frees at that displacement
+            pair_kernels.launch_update_pair_softening(m, self, state_in, state_out, t_new)
+            stress_kernels.launch_energy_before_pairs(m, self, state_out)
+            self.pair_weight, self.pair_weight_next = self.pair_weight_next, self.pair_weight
+            stress_kernels.launch_stress_pairs(m, self, state_in, state_out, t_new)
+            pair_kernels.launch_assign_facet_pairs(m, self, state_out, t_new)
+            return
+        if self.damage_enabled:
+            # strain energy of the particles whose correction this step re-forms, before it
+            stress_kernels.launch_energy_before_reform(m, self, state_in, state_out, t_new)
+            damage_kernels.launch_interaction_factor(m, self, state_in, t_new)
+        correction_kernels.launch_correction(m, self)
+        stress_kernels.launch_stress(m, self, state_in, state_out, t_new, dt)
 
     def step(self, state_in: State, state_out: State, dt: float) -> None:
         """Advance from state_in (time t) to state_out (time t + dt)."""
@@ -148,12 +226,7 @@ class GPDSolver:
             self.update_forces(state_in)
         t_new = state_in.time + dt
         integrate_kernels.launch_kick_drift(m, state_in, state_out, dt)
-        if self.damage_enabled:
-            # strain energy of the particles whose correction this step re-forms, before it
-            stress_kernels.launch_energy_before_reform(m, self, state_in, state_out, t_new)
-            damage_kernels.launch_interaction_factor(m, self, state_in, t_new)
-        correction_kernels.launch_correction(m, self)
-        stress_kernels.launch_stress(m, self, state_in, state_out, t_new, dt)
+        self._damage_and_stress(state_in, state_out, t_new, dt)
         force_kernels.launch_forces(m, self, state_out, state_out.particle_force)
         wp.copy(state_out.particle_external_work, state_in.particle_external_work)
         contact_kernels.launch_plane_contact(m, state_out, t_new, dt, previous=state_in)
@@ -171,5 +244,6 @@ class GPDSolver:
         """After loading a state (restart): cut pairs, correction matrices and contact activity from its damage."""
         self.pair_broken.zero_()
         self.invalidate_correction()
+        self._correction_formed = False
         self.contact_active = False
         self._update_contact_activity(state)

@@ -109,7 +109,8 @@ def launch_plane_contact(model, state, time, dt, previous=None):
 # Particle-particle contact ---------------------------------------------------------------
 #
 # Pairs that do not interact through the continuum (one of them damaged, or two intact
-# particles that were never neighbours) repel each other when their centres come closer
+# particles that were never neighbours; under the pair law every reference pair belongs to the
+# continuum, where a closed crack carries its compression, kernels/pairs.py) repel each other when their centres come closer
 # than contact_distance, with the penalty f = k (d_c - r) x_ij / r, k = E dx. A damaged
 # particle is traction free: at the lattice spacing dx > d_c it carries nothing, and only
 # a closing of the crack by (dx - d_c) brings it into contact. Candidates come from a
@@ -137,6 +138,7 @@ def apply_particle_contact(
     contact_distance: float,
     bonded_distance: float,
     stiffness: float,
+    reference_neighbours_bonded: int,
     # outputs
     force: wp.array[wp.vec3],
 ):
@@ -156,7 +158,7 @@ def apply_particle_contact(
         r2 = wp.dot(d, d)
         if r2 >= dc2:
             continue
-        if di == 0 and damage[j] == 0:
+        if reference_neighbours_bonded != 0 or (di == 0 and damage[j] == 0):
             D = Xi - reference_position[j]
             if wp.dot(D, D) < bonded2:
                 continue  # an unbroken pair: the continuum handles it
@@ -189,6 +191,7 @@ def launch_particle_contact(model, solver, state):
             model.contact_distance,
             model.support_radius,
             model.contact_stiffness,
+            int(solver.damage_law_code == 2),
         ],
         outputs=[state.particle_force],
     )

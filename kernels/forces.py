@@ -39,6 +39,7 @@ kernel (docs/benchmarks.md, docs/experiments/force_kernel_ab.py).
 import warp as wp
 
 from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.pairs import effective_force, is_cut, pair_facet_normal
 from gpdwarp.kernels.sph import wendland_c2_value_and_slope
 
 # Warp's default CPU flags (wp.config.cpu_compiler_flags) cap LLVM's SLP vectoriser at a
@@ -70,6 +71,9 @@ def compute_forces(
     pk1_corrected: wp.array[wp.mat33],
     interaction: wp.array[float],
     interaction_after: wp.array[float],
+    pair_weight: wp.array[wp.vec2],
+    pair_facet: wp.array[wp.int32],
+    facet_normal: wp.array[wp.vec3],
     smoothing_length: float,
     youngs_modulus: float,
     density: float,
@@ -106,15 +110,27 @@ def compute_forces(
     for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
         j = neighbour_indices[k]
         f_j = float(1.0)
-        if damage_enabled != 0:
-            # a scene without damage reads neither array
+        g = pair_gradient[k]
+        X_ij = Xi - reference_position[j]
+        x_ij = X_ij + ui - displacement[j]
+        if damage_enabled == 1:
+            # the particle law; a scene without damage reads none of these arrays
             if interaction[j] <= 0.0 or pair_broken[k] != wp.uint8(0):
                 continue
             f_j = interaction_after[j]
-        g = pair_gradient[k]
-        f_stress += (Ai + pk1_corrected[j]) * g
-        X_ij = Xi - reference_position[j]
-        x_ij = X_ij + ui - displacement[j]
+            f_stress += (Ai + pk1_corrected[j]) * g
+        elif damage_enabled == 2:
+            # the pair law: the pair's force through its effective relative displacement
+            # (kernels/pairs.py), hourglass and viscosity scaled by its weight
+            w_k = pair_weight[k]
+            if is_cut(w_k):
+                n = pair_facet_normal(Xi, reference_position[j], facet_normal[pair_facet[k]])
+                f_stress += effective_force((Ai + pk1_corrected[j]) * g, w_k, n, X_ij - x_ij)
+                f_j = wp.min(w_k[0], w_k[1])
+            else:
+                f_stress += (Ai + pk1_corrected[j]) * g
+        else:
+            f_stress += (Ai + pk1_corrected[j]) * g
         r2 = wp.dot(x_ij, x_ij)
         if r2 < 1.0e-12 * h * h:
             continue
@@ -135,6 +151,8 @@ def compute_forces(
                 pi = (-viscosity_alpha * sound_speed * mu + viscosity_beta * mu * mu) / density
                 # |grad_i W| at the reference distance; direction current
                 dw = w[1]
+                if damage_enabled == 2:
+                    dw *= f_j
                 f_visc += (mi * particle_mass[j] * pi * dw) * e
     force[i] = Vi * f_stress + f + f_visc
     viscous_power[i] = wp.dot(f_visc, vi)
@@ -160,6 +178,9 @@ def launch_forces(model, solver, state, force_out):
             solver.particle_pk1_corrected,
             solver.particle_interaction,
             solver.particle_interaction_out,
+            solver.pair_weight,
+            solver.pair_facet,
+            solver.particle_facet_normal,
             model.smoothing_length,
             model.material.youngs_modulus,
             model.material.density,
@@ -167,7 +188,7 @@ def launch_forces(model, solver, state, force_out):
             solver.hourglass_alpha,
             solver.viscosity_alpha,
             solver.viscosity_beta,
-            int(solver.damage_enabled),
+            solver.damage_law_code,
         ],
         outputs=[force_out, solver.particle_viscous_power, solver.particle_hourglass_power],
     )

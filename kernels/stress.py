@@ -21,6 +21,13 @@ from gpdwarp.kernels.material import (
     green_lagrange_strain,
     saint_venant_kirchhoff_stress,
 )
+from gpdwarp.kernels.pairs import (
+    effective_relative_displacement,
+    facet_mode_and_normal,
+    facet_side,
+    is_cut,
+    pair_facet_normal,
+)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -277,4 +284,227 @@ def launch_energy_before_reform(model, solver, state_in, state_out, time):
             solver.release_time,
         ],
         outputs=[solver.particle_energy_before_reform],
+    )
+
+
+# The pair damage law (kernels/pairs.py) ---------------------------------------------------
+#
+# No particle is ever traction free: the pair weights enter the deformation gradient through
+# each pair's effective relative displacement (closed cracks carry their normal compression),
+# the correction matrices stay those of the intact reference configuration, and a particle that
+# meets the criterion gets a crack facet instead of a release.
+
+
+@wp.func
+def weighted_gradient_sum(
+    i: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_weight: wp.array[wp.vec2],
+    pair_facet: wp.array[wp.int32],
+    facet_normal: wp.array[wp.vec3],
+    reference_position: wp.array[wp.vec3],
+    displacement: wp.array[wp.vec3],
+):
+    """sum_j d_eff(u_j - u_i) (x) V_j grad_i W_ij, d_eff of kernels/pairs.py for cut pairs."""
+    ui = displacement[i]
+    Xi = reference_position[i]
+    h = wp.mat33(0.0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbour_indices[k]
+        d = displacement[j] - ui
+        w = pair_weight[k]
+        if is_cut(w):
+            n = pair_facet_normal(Xi, reference_position[j], facet_normal[pair_facet[k]])
+            d = effective_relative_displacement(d, w, n)
+        h += wp.outer(d, pair_gradient[k])
+    return h
+
+
+@wp.kernel
+def compute_energy_before_pairs(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_weight: wp.array[wp.vec2],
+    pair_facet: wp.array[wp.int32],
+    facet_normal: wp.array[wp.vec3],
+    reference_position: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    displacement: wp.array[wp.vec3],
+    particle_dirty: wp.array[wp.int32],
+    lame_lambda: float,
+    shear_modulus: float,
+    # outputs
+    energy_before: wp.array[float],
+):
+    """V psi of each particle whose pair weights change in this step, with the weights before
+    the change at this step's displacement; -1 elsewhere. compute_stress_pairs books the
+    difference to the value with the new weights as damage dissipation."""
+    i = wp.tid() + particle_offset
+    energy_before[i] = -1.0
+    if particle_dirty[i] == 0:
+        return
+    h = weighted_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_weight, pair_facet,
+                              facet_normal, reference_position, displacement)
+    E, S = strain_and_stress(h * particle_correction[i], lame_lambda, shear_modulus)
+    energy_before[i] = 0.5 * wp.ddot(S, E) * particle_volume[i]
+
+
+@wp.kernel
+def compute_stress_pairs(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_weight: wp.array[wp.vec2],
+    pair_facet: wp.array[wp.int32],
+    facet_normal_in: wp.array[wp.vec3],
+    reference_position: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
+    displacement: wp.array[wp.vec3],
+    damage_in: wp.array[wp.int32],
+    damage_time_in: wp.array[float],
+    energy_before: wp.array[float],
+    damage_dissipation_in: wp.array[float],
+    stress_in: wp.array[wp.mat33],
+    lame_lambda: float,
+    shear_modulus: float,
+    hb_m: float,
+    hb_s: float,
+    tensile_ratio: float,
+    cohesion_ratio: float,
+    dx: float,
+    time: float,
+    # outputs
+    deformation_gradient: wp.array[wp.mat33],
+    stress: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    strain_energy: wp.array[float],
+    damage_out: wp.array[wp.int32],
+    damage_time_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
+    facet_normal: wp.array[wp.vec3],
+    facet_strength: wp.array[wp.vec3],
+    facet_flag: wp.array[wp.int32],
+    particle_dirty: wp.array[wp.int32],
+    damage_counter: wp.array[wp.int32],
+):
+    """Stress of the pair law; an intact breakable particle meeting the criterion gets its facet
+    (mode into damage_out, time, normal) and flags itself and its neighbours for the cut."""
+    i = wp.tid() + particle_offset
+    d_in = damage_in[i]
+    damage_out[i] = d_in
+    damage_time_out[i] = damage_time_in[i]
+    h = weighted_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_weight, pair_facet,
+                              facet_normal_in, reference_position, displacement)
+    L = particle_correction[i]
+    grad_u = h * L
+    E, S = strain_and_stress(grad_u, lame_lambda, shear_modulus)
+    F = wp.identity(n=3, dtype=float) + grad_u
+    sigma = cauchy_stress(F, S)
+    deformation_gradient[i] = F
+    stress[i] = sigma
+    pk1_corrected[i] = F * S * L
+    psi_V = 0.5 * wp.ddot(S, E) * particle_volume[i]
+    strain_energy[i] = psi_V
+    dissipated = damage_dissipation_in[i]
+    if energy_before[i] >= 0.0:
+        # the energy the weight changes of this step freed at fixed displacement
+        dissipated += energy_before[i] - psi_V
+        particle_dirty[i] = 0
+    damage_dissipation_out[i] = dissipated
+    if d_in == 0 and particle_breakable[i] != 0:
+        sigma_c = particle_sigma_c[i]
+        if failure_mode(sigma, sigma_c, hb_m, hb_s) != 0:
+            # neighbours' facets as of the step's start (damage_in): the same on any thread count
+            mode, n, strength = facet_mode_and_normal(i, sigma, sigma_c, hb_m, hb_s, tensile_ratio, cohesion_ratio,
+                                                      neighbour_offsets, neighbour_indices, damage_in, facet_normal_in)
+            damage_out[i] = mode
+            damage_time_out[i] = time
+            facet_normal[i] = facet_side(i, n, dx, neighbour_offsets, neighbour_indices, reference_position, stress_in)
+            facet_strength[i] = strength
+            wp.atomic_add(damage_counter, 0, 1)
+            facet_flag[i] = 1
+            for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+                facet_flag[neighbour_indices[k]] = 1
+
+
+def launch_energy_before_pairs(model, solver, state_out):
+    """Before this step's new pair weights replace the old: see compute_energy_before_pairs."""
+    launch_split(
+        compute_energy_before_pairs,
+        model,
+        solver.threads,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            solver.pair_weight,
+            solver.pair_facet,
+            solver.particle_facet_normal,
+            model.particle_reference_position,
+            model.particle_volume,
+            solver.particle_correction,
+            state_out.particle_displacement,
+            solver.particle_dirty,
+            model.material.lame_lambda,
+            model.material.shear_modulus,
+        ],
+        outputs=[solver.particle_energy_before_reform],
+    )
+
+
+def launch_stress_pairs(model, solver, state_in, state_out, time):
+    launch_split(
+        compute_stress_pairs,
+        model,
+        solver.threads,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            solver.pair_weight,
+            solver.pair_facet,
+            solver.particle_facet_normal,
+            model.particle_reference_position,
+            model.particle_volume,
+            solver.particle_correction,
+            model.particle_sigma_c,
+            model.particle_breakable,
+            state_out.particle_displacement,
+            state_in.particle_damage,
+            state_in.particle_damage_time,
+            solver.particle_energy_before_reform,
+            state_in.particle_damage_dissipation,
+            state_in.particle_stress,
+            model.material.lame_lambda,
+            model.material.shear_modulus,
+            model.material.hb_m,
+            model.material.hb_s,
+            model.material.tensile_strength_ratio,
+            model.material.cohesion_ratio,
+            model.dx,
+            float(time),
+        ],
+        outputs=[
+            state_out.particle_deformation_gradient,
+            state_out.particle_stress,
+            solver.particle_pk1_corrected,
+            state_out.particle_strain_energy,
+            state_out.particle_damage,
+            state_out.particle_damage_time,
+            state_out.particle_damage_dissipation,
+            solver.particle_facet_normal,
+            solver.particle_facet_strength,
+            solver.particle_facet_flag,
+            solver.particle_dirty,
+            solver.damage_counter,
+        ],
     )

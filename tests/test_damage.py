@@ -33,7 +33,7 @@ def test_weibull_is_reproducible_from_seed():
 
 
 def damaged_block(device, damaged_mask_fn, dx=2.0e-3, size=(0.026, 0.026, 0.026)):
-    model, solver = block(size, dx, device, damage=True, release_time=0.0)
+    model, solver = block(size, dx, device, damage=True, damage_law="particle", release_time=0.0)
     X = reference_positions(model)
     damage = damaged_mask_fn(X).astype(np.int32)
     state = model.state()
@@ -99,7 +99,8 @@ def test_particle_fails_on_a_stress_path_where_the_criterion_says(device, path, 
         return np.diag([x, -nu * x, -nu * x])  # uniaxial tension
 
     def trial(x):
-        model, solver = block((0.010, 0.010, 0.010), 2.0e-3, device, damage=True, release_time=0.0)
+        model, solver = block((0.010, 0.010, 0.010), 2.0e-3, device, damage=True, damage_law="particle",
+                              release_time=0.0)
         state = model.state()
         set_displacement(state, reference_positions(model) @ strain(x).T)
         solver.update_forces(state)
@@ -179,12 +180,13 @@ def test_failure_dissipates_the_strain_energy_the_particle_held(device, release_
     dt = None
     totals = {}
     for fails in (False, True):
-        model, solver = block((0.026, 0.026, 0.026), dx, device, damage=True, release_time=0.0)
+        model, solver = block((0.026, 0.026, 0.026), dx, device, damage=True, damage_law="particle", release_time=0.0)
         X = reference_positions(model)
         centre = int(np.argmin(np.linalg.norm(X - 0.013, axis=1)))
         dt = solver.stable_time_step()
         if release_steps:
-            solver = type(solver)(model, damage=True, release_time=release_steps * dt * (1 - 1e-6))
+            solver = type(solver)(model, damage=True, damage_law="particle",
+                                  release_time=release_steps * dt * (1 - 1e-6))
         # the centre fails at once (if it fails); the others never (the free faces ring as the block relaxes)
         sigma_c = np.full(model.particle_count, 1.0e15, dtype=np.float32)
         if fails:
@@ -215,10 +217,18 @@ def test_failure_dissipates_the_strain_energy_the_particle_held(device, release_
     assert abs(imbalance) < 0.05
 
 
-def test_scene_without_damage_launches_no_damage_or_contact_kernel(device, monkeypatch):
+FRACTURE_ONLY_KERNELS = {
+    "particle": {"compute_interaction_factor", "compute_energy_before_reform", "apply_particle_contact"},
+    "pair": {"update_pair_softening", "compute_energy_before_pairs", "assign_facet_pairs", "apply_particle_contact"},
+}
+
+
+@pytest.mark.parametrize("law", sorted(FRACTURE_ONLY_KERNELS))
+def test_scene_without_damage_launches_no_damage_or_contact_kernel(device, monkeypatch, law):
     """A scene pays only for the physics it enables: an elastic solver never launches the
-    interaction-factor, energy-before-reform or particle-contact kernels, while a fracture solver
-    with a failed particle launches all three (the same steps, recorded through warp.launch)."""
+    damage law's kernels (interaction factor or pair softening, energy booking, facet cuts) or
+    particle contact, while a fracture solver with a failed particle launches them all (the same
+    steps, recorded through warp.launch)."""
     import warp as wp
 
     launched = []
@@ -229,10 +239,10 @@ def test_scene_without_damage_launches_no_damage_or_contact_kernel(device, monke
         return real_launch(kernel, *args, **kwargs)
 
     monkeypatch.setattr(wp, "launch", recording_launch)
-    fracture_only = {"compute_interaction_factor", "compute_energy_before_reform", "apply_particle_contact"}
+    fracture_only = FRACTURE_ONLY_KERNELS[law]
     seen = {}
     for damage in (False, True):
-        model, solver = block((0.012, 0.012, 0.012), 2.0e-3, device, damage=damage)
+        model, solver = block((0.012, 0.012, 0.012), 2.0e-3, device, damage=damage, damage_law=law)
         a, b = model.state(), model.state()
         if damage:
             d = np.zeros(model.particle_count, dtype=np.int32)

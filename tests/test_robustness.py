@@ -522,7 +522,7 @@ def test_isolated_clusters_at_corners_and_edges_stay_finite():
     tetrahedron (3 each), strained and shaken, 3000 steps with contact on: finite throughout,
     energy never above its start (no runaway), speeds at the scale of the shaking."""
     dx = 2.0e-3
-    model, solver = block((6 * dx,) * 3, dx, "cpu", damage=True)
+    model, solver = block((6 * dx,) * 3, dx, "cpu", damage=True, damage_law="particle")
     X = reference_positions(model)
     ijk = np.rint(X / dx - 0.5).astype(int)
     clusters = {
@@ -617,7 +617,8 @@ class Cube(Scene):
     def build(self, device):
         b = ModelBuilder(MAT, 2.0e-3)
         b.add_particles(cuboid((0.012, 0.012, 0.012), 2.0e-3))
-        return b.finalize(device), {"damage": True}
+        # the chips are released by hand, which is the particle law's meaning of a failure
+        return b.finalize(device), {"damage": True, "damage_law": "particle"}
 
 
 def fragments_run(fly: bool, steps: int = 2000):
