@@ -140,11 +140,51 @@ def cmd_run(args) -> int:
             follower.terminate()
         raise
     if not args.quiet:
-        print(f"run directory: {out}")
-        for key, value in summary.items():
-            if isinstance(value, float):
-                print(f"  {key}: {value:.6g}")
+        print(format_summary(summary, out))
     return _wait_follower(follower)
+
+
+def format_summary(summary: dict, out) -> str:
+    """What a user reads first (peak, initiation, fragments, damage, failure mode, energy), then
+    every number of summary.json. Stresses compression-positive, in MPa here (SI in the file)."""
+    s = summary
+    lines = [f"run directory: {out}"]
+
+    def has(*keys):
+        return all(s.get(k) is not None for k in keys)
+
+    if has("peak_stress", "peak_strain", "peak_time"):
+        lines.append(f"  peak stress      {s['peak_stress'] / 1e6:.1f} MPa at {100 * s['peak_strain']:.3f}% strain, "
+                     f"t = {s['peak_time'] * 1e6:.1f} us")
+    if has("crack_initiation_stress"):
+        lines.append(f"  crack initiation {s['crack_initiation_stress'] / 1e6:.1f} MPa "
+                     f"({100 * s['initiation_threshold_fraction']:g}% of the particles failed)")
+    if has("fragments"):
+        size = (f">= {s['fragment_min_particles']} particles" if has("fragment_min_particles")
+                else f">= {100 * s.get('fragment_min_fraction', 0.0):g}% of the particles")
+        text = f"  fragments        {s['fragments']} ({size})"
+        if s.get("fragment_masses"):
+            total = sum(s["fragment_masses"]) / max(s.get("largest_fragment_share") or 1.0, 1e-12)
+            shares = ", ".join(f"{100 * m / total:.1f}%" for m in s["fragment_masses"][:5])
+            text += f"; largest {100 * s['largest_fragment_share']:.1f}% of the mass; shares {shares}"
+        lines.append(text)
+    if has("damaged_fraction"):
+        text = f"  damaged          {100 * s['damaged_fraction']:.1f}% of the particles failed"
+        if has("broken_pair_fraction"):
+            text += f", {100 * s['broken_pair_fraction']:.1f}% of the pairs broken"
+        lines.append(text)
+    if has("failure_mode"):
+        lines.append(f"  failure mode     {s['failure_mode']}")
+    if has("energy_balance_error_min", "energy_balance_error_max"):
+        lines.append(f"  energy balance   {100 * s['energy_balance_error_min']:+.2f}% .. "
+                     f"{100 * s['energy_balance_error_max']:+.2f}% of the energy put in")
+    lines.append("  all figures (summary.json, SI units):")
+    for key, value in s.items():
+        if isinstance(value, float):
+            lines.append(f"    {key}: {value:.6g}")
+        elif isinstance(value, (int, str)) and not isinstance(value, bool) and key not in ("status", "error"):
+            lines.append(f"    {key}: {value}")
+    return "\n".join(lines)
 
 
 def _start_follower(args, out: Path):

@@ -1,20 +1,24 @@
 """What a user reads off a fracture run: damage statistics, fragments, initiation, peak, coalescence.
 
 Definitions (also in docs/fracture.md):
+- damaged fraction: the share of particles that have failed: met their criterion (under the
+  pair law: have a crack facet; under the particle law: were released).
+- broken-pair fraction (pair law): the share of neighbour pairs whose cohesion is spent (q = 1).
 - crack initiation: the first record at which the damaged fraction reaches
   INITIATION_FRACTION (0.1% of the particles; a single weak particle failing is noise, a
   cluster of them is a crack). The first failure of any particle is reported too.
 - peak: the maximum compressive stress and the nominal strain at that record.
-- coalescence: the first record at which the intact rock forms two or more fragments.
-- failure mode label: from the share of shear among damaged particles at the end:
-  below 25% "tensile splitting", 25% to 75% "mixed shear-tension", above 75% "shear".
+- coalescence: the first record at which the rock forms two or more fragments.
+- failure mode label: the share of shear among the broken pairs (pair law: by the mode of the
+  facet that cut them) or among the damaged particles (particle law) at the end: below 25%
+  "tensile splitting", 25% to 75% "mixed shear-tension", above 75% "shear".
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.fragments import DEFAULT_MIN_FRACTION, FragmentCounter
+from gpdwarp.fragments import DEFAULT_MIN_FRACTION, BondFragmentCounter, FragmentCounter
 
 INITIATION_FRACTION = 1.0e-3
 MIXED_MODE_BOUNDS = (0.25, 0.75)
@@ -32,23 +36,48 @@ def failure_mode_label(tensile: float, shear: float) -> str:
     return "shear"
 
 
-class FractureProbe:
-    """Damage fractions every record; fragments every `fragment_interval` [s] of simulated time."""
+def broken_pairs_by_mode(host: dict) -> tuple[float, float, float]:
+    """(broken, of them cut by tensile facets, by shear facets) as fractions of all pairs (pair law)."""
+    q = host["pair_softening"]
+    broken = q >= 1.0
+    if not broken.any():
+        return 0.0, 0.0, 0.0
+    mode = host["particle_damage"][host["pair_facet"][broken]]
+    n = q.size
+    return float(broken.sum() / n), float(np.count_nonzero(mode == 1) / n), float(np.count_nonzero(mode == 2) / n)
 
-    def __init__(self, model, fragment_interval: float, min_fraction: float = DEFAULT_MIN_FRACTION):
-        self.counter = FragmentCounter(model, min_fraction)
+
+class FractureProbe:
+    """Damage fractions every record; fragments every `fragment_interval` [s] of simulated time.
+
+    damage_law: "pair" (fragments over the bond graph, BondFragmentCounter) or "particle"
+    (intact particles over uncut pairs, FragmentCounter).
+    """
+
+    def __init__(self, model, fragment_interval: float, damage_law: str = "pair",
+                 min_fraction: float = DEFAULT_MIN_FRACTION):
+        self.damage_law = damage_law
+        self.pair_count = model.pair_count
+        self.counter = BondFragmentCounter(model) if damage_law == "pair" else FragmentCounter(model, min_fraction)
         self.fragment_interval = fragment_interval
         self._next = 0.0
         self.last = {"labels": np.full(model.particle_count, 0, np.int32), "count": 1, "volumes": []}
-        self._last_damaged = -1
+        self._last_key = None
 
-    def fragments(self, damage: np.ndarray, pair_broken: np.ndarray | None = None) -> dict:
-        # recount when the damage or the cut pairs changed: pairs are cut only once a failed
-        # particle's release completes, after its damage code was set
-        key = (int(np.count_nonzero(damage)), -1 if pair_broken is None else int(np.count_nonzero(pair_broken)))
-        if key != self._last_damaged:
-            self.last = self.counter(damage, pair_broken)
-            self._last_damaged = key
+    def fragments(self, host: dict) -> dict:
+        """The fragments of the state `host` (recounted only when the damage changed)."""
+        if self.damage_law == "pair":
+            q = host["pair_softening"][: self.pair_count]
+            key = int(np.count_nonzero(q >= 1.0))
+            if key != self._last_key:
+                self.last = self.counter(q)
+        else:
+            # pairs are cut only once a failed particle's release completes, after its damage code was set
+            damage, cut = host["particle_damage"], host.get("pair_broken")
+            key = (int(np.count_nonzero(damage)), -1 if cut is None else int(np.count_nonzero(cut)))
+            if key != self._last_key:
+                self.last = self.counter(damage, cut)
+        self._last_key = key
         return self.last
 
     def measure(self, host: dict, time: float) -> dict:
@@ -59,15 +88,17 @@ class FractureProbe:
             "tensile_fraction": np.count_nonzero(damage == 1) / n,
             "shear_fraction": np.count_nonzero(damage == 2) / n,
         }
+        if self.damage_law == "pair":
+            row["broken_pair_fraction"] = float(np.count_nonzero(host["pair_softening"][: self.pair_count] >= 1.0)
+                                                / max(self.pair_count, 1))
         if time + 1e-15 >= self._next:
-            self.fragments(damage, host.get("pair_broken"))
+            self.fragments(host)
             self._next = time + self.fragment_interval
         row["fragments"] = float(self.last["count"])
         return row
 
 
-def summarize_fracture(history: list[dict], probe: FractureProbe, final_damage: np.ndarray,
-                       final_pair_broken: np.ndarray | None = None) -> dict:
+def summarize_fracture(history: list[dict], probe: FractureProbe, final_host: dict) -> dict:
     t = np.array([r["time"] for r in history])
     stress = np.array([r["compressive_stress"] for r in history])
     strain = np.array([r["compressive_strain"] for r in history])
@@ -85,26 +116,42 @@ def summarize_fracture(history: list[dict], probe: FractureProbe, final_damage: 
                    crack_initiation_time=float(t[k]))
     else:
         out.update(crack_initiation_stress=None, crack_initiation_strain=None, crack_initiation_time=None)
-    final = probe.counter(final_damage, final_pair_broken)
+    probe._last_key = None  # count the final state afresh
+    final = probe.fragments(final_host)
     co = np.flatnonzero(frags >= 2)
     if not co.size and final["count"] >= 2:
         co = np.array([len(history) - 1])  # split between the last fragment count and the end
     if co.size:
         k = int(co[0])
-        out.update(coalescence_time=float(t[k]), coalescence_stress=float(stress[k]), coalescence_strain=float(strain[k]))
+        out.update(coalescence_time=float(t[k]), coalescence_stress=float(stress[k]),
+                   coalescence_strain=float(strain[k]))
     else:
         out.update(coalescence_time=None, coalescence_stress=None, coalescence_strain=None)
+    final_damage = final_host["particle_damage"]
     n = final_damage.size
     tensile = np.count_nonzero(final_damage == 1) / n
     shear = np.count_nonzero(final_damage == 2) / n
     out.update(
+        damage_law=probe.damage_law,
         fragments=final["count"],
         fragment_volumes=final["volumes"],
-        fragment_min_fraction=probe.counter.min_fraction,
+        fragment_masses=final.get("masses", []),
+        largest_fragment_share=final.get("largest_share"),
         damaged_fraction=tensile + shear,
         tensile_fraction=tensile,
         shear_fraction=shear,
-        failure_mode=failure_mode_label(tensile, shear),
         initiation_threshold_fraction=INITIATION_FRACTION,
     )
+    if probe.damage_law == "pair":
+        broken, broken_tensile, broken_shear = broken_pairs_by_mode(final_host)
+        out.update(
+            fragment_min_particles=probe.counter.min_size,
+            fragments_by_min_size=final["counts_by_min_size"],
+            broken_pair_fraction=broken,
+            broken_pair_tensile_fraction=broken_tensile,
+            broken_pair_shear_fraction=broken_shear,
+            failure_mode=failure_mode_label(broken_tensile, broken_shear),
+        )
+    else:
+        out.update(fragment_min_fraction=probe.counter.min_fraction, failure_mode=failure_mode_label(tensile, shear))
     return out

@@ -1,7 +1,12 @@
-"""Fragments: connected components of intact particles linked by unbroken neighbour pairs.
+"""Fragments: connected components of particles linked by unbroken neighbour pairs.
 
-A pair is unbroken while both its particles are intact and no released particle cuts it
-(kernels/correction.py): exactly the pairs that still interact in the solver. Components
+Under the pair damage law (BondFragmentCounter) every particle belongs to the rock and a pair
+is broken once its traction is gone (its softening q = 1, kernels/pairs.py): the fragments
+are the components of the bond graph (scipy.sparse.csgraph), counted from a stated minimum size.
+
+Under the particle law (FragmentCounter) a pair is unbroken while both its particles are intact
+and no released particle cuts it (kernels/correction.py): exactly the pairs that still interact
+in the solver. Components
 smaller than `min_fraction` of the specimen's particles are debris, not fragments
 (default 1%: at dx = 2 mm, 75 particles, 0.6 cm^3). Particles that cannot fail (the
 platen contact layers of the ucs scene) belong to no fragment: on their own they would
@@ -15,16 +20,73 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 DEFAULT_MIN_FRACTION = 0.01
+# pair law: a fragment has at least this many particles (at dx = 2 mm, 0.08 cm^3); the counts
+# for other minimum sizes are reported beside it (BondFragmentCounter.COUNTED_SIZES)
+DEFAULT_MIN_PARTICLES = 10
+
+
+def _components(n: int, i: np.ndarray, j: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    graph = coo_matrix((np.ones(int(keep.sum()), np.int8), (i[keep], j[keep])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def _each_pair_once(model):
+    off = model.neighbour_offsets.numpy()
+    idx = model.neighbour_indices.numpy()[: off[-1]]
+    owner = np.repeat(np.arange(model.particle_count), np.diff(off))
+    keep = owner < idx
+    return owner[keep], idx[keep], np.flatnonzero(keep)
+
+
+class BondFragmentCounter:
+    """Fragments of the pair law: components over the pairs whose cohesion is left (q < 1).
+
+    A component counts as a fragment from `min_particles` particles on; smaller ones are debris.
+    Returned with their masses [kg] (largest first), the largest one's share of the specimen's
+    mass, and the counts for the minimum sizes of COUNTED_SIZES (particles) and of 1% and 5% of
+    the mass, so that a reader sees how the count moves with the threshold."""
+
+    COUNTED_SIZES = (1, 10, 100)
+
+    def __init__(self, model, min_particles: int = DEFAULT_MIN_PARTICLES):
+        self.pair_i, self.pair_j, self.pair_index = _each_pair_once(model)
+        self.n = model.particle_count
+        self.mass = model.particle_mass_host.astype(np.float64)
+        self.total_mass = float(self.mass.sum())
+        self.volume = float(model.dx**3)
+        self.min_size = max(1, int(min_particles))
+        self.min_fraction = self.min_size / self.n  # for the summary key it shares with FragmentCounter
+
+    def __call__(self, pair_softening: np.ndarray) -> dict:
+        """labels (fragment index by decreasing mass, -1 for debris), count, volumes [m^3], masses [kg]."""
+        keep = pair_softening[self.pair_index] < 1.0
+        comp = _components(self.n, self.pair_i, self.pair_j, keep)
+        sizes = np.bincount(comp)
+        masses = np.bincount(comp, weights=self.mass)
+        big = np.flatnonzero(sizes >= self.min_size)
+        order = big[np.argsort(-masses[big], kind="stable")]
+        relabel = np.full(len(sizes), -1, dtype=np.int32)
+        relabel[order] = np.arange(len(order), dtype=np.int32)
+        share = masses / self.total_mass
+        counts = {f"{k}_particles": int(np.count_nonzero(sizes >= k)) for k in self.COUNTED_SIZES}
+        counts.update({"1pct_mass": int(np.count_nonzero(share >= 0.01)),
+                       "5pct_mass": int(np.count_nonzero(share >= 0.05))})
+        return {
+            "labels": relabel[comp],
+            "count": int(len(order)),
+            "volumes": (sizes[order] * self.volume).tolist(),
+            "masses": masses[order].tolist(),
+            "largest_share": float(share.max()) if len(share) else 0.0,
+            "counts_by_min_size": counts,
+        }
 
 
 class FragmentCounter:
+    """Fragments of the particle law (intact breakable particles over uncut pairs)."""
+
     def __init__(self, model, min_fraction: float = DEFAULT_MIN_FRACTION):
-        off = model.neighbour_offsets.numpy()
-        idx = model.neighbour_indices.numpy()[: off[-1]]
-        owner = np.repeat(np.arange(model.particle_count), np.diff(off))
-        keep = owner < idx  # each pair once
-        self.pair_i, self.pair_j = owner[keep], idx[keep]
-        self.pair_index = np.flatnonzero(keep)
+        self.pair_i, self.pair_j, self.pair_index = _each_pair_once(model)
+        self.mass = model.particle_mass_host.astype(np.float64)
         self.breakable = model.particle_breakable_host
         self.n = model.particle_count
         self.volume = float(model.dx**3)
@@ -37,9 +99,7 @@ class FragmentCounter:
         keep = intact[self.pair_i] & intact[self.pair_j]
         if pair_broken is not None:
             keep &= pair_broken[self.pair_index] == 0
-        graph = coo_matrix((np.ones(int(keep.sum()), np.int8), (self.pair_i[keep], self.pair_j[keep])), shape=(self.n, self.n))
-        _, comp = connected_components(graph, directed=False)
-        comp = np.where(intact, comp, -1)
+        comp = np.where(intact, _components(self.n, self.pair_i, self.pair_j, keep), -1)
         ids, sizes = np.unique(comp[intact], return_counts=True)
         big = sizes >= self.min_size
         order = np.argsort(-sizes[big], kind="stable")
@@ -47,4 +107,6 @@ class FragmentCounter:
         relabel[ids[big][order]] = np.arange(int(big.sum()), dtype=np.int32)
         labels = relabel[comp]  # comp = -1 picks relabel[-1] = -1
         volumes = (sizes[big][order] * self.volume).tolist()
-        return {"labels": labels, "count": int(big.sum()), "volumes": volumes}
+        masses = (sizes[big][order] * self.mass[0]).tolist() if self.n else []
+        share = float(sizes.max() * self.mass[0] / self.mass.sum()) if sizes.size else 0.0
+        return {"labels": labels, "count": int(big.sum()), "volumes": volumes, "masses": masses, "largest_share": share}

@@ -106,8 +106,36 @@ def read_history(path: Path) -> list[dict]:
     return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(io.StringIO(text))]
 
 
+def pair_owners(model) -> np.ndarray:
+    """The particle each listed pair belongs to (CSR expanded), cached on the model."""
+    owner = getattr(model, "_pair_owner_host", None)
+    if owner is None:
+        owner = np.repeat(np.arange(model.particle_count, dtype=np.int64), np.diff(model.neighbour_offsets.numpy()))
+        model._pair_owner_host = owner
+    return owner
+
+
+def particle_pair_damage(model, host: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Pair law: each particle's broken fraction of its pairs (0..1) and the dominant mode of its
+    broken pairs (0 none, 1 tensile, 2 shear: the mode of the facet that cut them)."""
+    n = model.particle_count
+    owner = pair_owners(model)
+    broken = host["pair_softening"] >= 1.0
+    degree = np.maximum(np.bincount(owner, minlength=n), 1)
+    fraction = np.bincount(owner, weights=broken, minlength=n) / degree
+    mode = host["particle_damage"][host["pair_facet"][broken]]
+    tensile = np.bincount(owner[broken], weights=mode == 1, minlength=n)
+    shear = np.bincount(owner[broken], weights=mode == 2, minlength=n)
+    dominant = np.where(fraction > 0, np.where(shear > tensile, 2, 1), 0).astype(np.int32)
+    return fraction.astype(np.float32), dominant
+
+
 def point_data(model, host: dict, fragment_id: np.ndarray | None = None) -> dict:
-    """VTK point data, SI units, tension-positive stress (see README 'Frames')."""
+    """VTK point data, SI units, tension-positive stress (see README 'Frames').
+
+    `damage` is 0/1 (failed) under the particle law and the broken fraction of the particle's
+    pairs under the pair law, where `damage_mode` is the dominant mode of those pairs and
+    `facet_mode`, `facet_normal` describe the particle's own crack facet (0 / zero: none)."""
     n = model.particle_count
     sigma = host["particle_stress"].astype(np.float64)
     principal = np.linalg.eigvalsh(sigma)[:, ::-1]  # descending, tension-positive
@@ -126,19 +154,48 @@ def point_data(model, host: dict, fragment_id: np.ndarray | None = None) -> dict
         "damage_time": host["particle_damage_time"].astype(np.float32),
         "sigma_c": model.sigma_c_host.astype(np.float32),
     }
+    if "pair_softening" in host:
+        data["damage"], data["damage_mode"] = particle_pair_damage(model, host)
+        data["facet_mode"] = damage_mode
+        facet = (damage_mode != 0)[:, None]
+        data["facet_normal"] = np.where(facet, host["particle_facet_normal"], 0.0).astype(np.float32)
     if fragment_id is not None:
         data["fragment_id"] = fragment_id.astype(np.int32)
     return data
 
 
+def crack_points(model, host: dict) -> dict:
+    """Pair law: the broken pairs, each once, as points at the current midpoint of the pair [m],
+    with the normal of the facet that cut them, its mode (1 tensile, 2 shear), the time the
+    facet formed and the time the pair broke [s]."""
+    owner = pair_owners(model)
+    idx = model.neighbour_indices.numpy()[: model.pair_count]
+    sel = np.flatnonzero((host["pair_softening"] >= 1.0) & (owner < idx))
+    i, j = owner[sel], idx[sel]
+    x = model.reference_positions_host.astype(np.float64) + host["particle_displacement"]
+    facet = host["pair_facet"][sel]
+    return {
+        "points": 0.5 * (x[i] + x[j]),
+        "normal": host["particle_facet_normal"][facet].astype(np.float32),
+        "mode": host["particle_damage"][facet].astype(np.int32),
+        "facet_time": host["particle_damage_time"][facet].astype(np.float32),
+        "break_time": host["pair_break_time"][sel].astype(np.float32),
+    }
+
+
 class FrameRecorder:
-    """Writes frames/frame_NNNNNN.vtu (vertex cells at the current positions) and frames.pvd."""
+    """Writes frames/frame_NNNNNN.vtu (vertex cells at the current positions) and frames.pvd; under
+    the pair law also frames/cracks_NNNNNN.vtu (broken pairs as crack points) and cracks.pvd."""
 
     def __init__(self, run_dir: Path, existing: list[tuple[float, str]] | None = None):
         self.run_dir = Path(run_dir)
         self.frame_dir = self.run_dir / "frames"
         self.frame_dir.mkdir(parents=True, exist_ok=True)
         self.entries: list[tuple[float, str]] = list(existing or [])
+        # a resumed run lists the crack files of its frames again (same step numbers)
+        self.crack_entries: list[tuple[float, str]] = [
+            (t, f.replace("frames/frame_", "frames/cracks_")) for t, f in self.entries
+            if (self.run_dir / f.replace("frames/frame_", "frames/cracks_")).exists()]
 
     def write(self, model, host: dict, time: float, step: int, fragment_id=None) -> Path:
         import meshio
@@ -152,16 +209,34 @@ class FrameRecorder:
         meshio.write(tmp, meshio.Mesh(points, cells, point_data=point_data(model, host, fragment_id)), binary=True)
         os.replace(tmp, path)
         self.entries = [e for e in self.entries if e[1] != f"frames/{name}"] + [(float(time), f"frames/{name}")]
+        if "pair_softening" in host:
+            cracks = crack_points(model, host)
+            crack_name = f"cracks_{step:06d}.vtu"
+            tmp = self.frame_dir / (crack_name + ".tmp.vtu")
+            m = len(cracks["points"])
+            vertices = [("vertex", np.arange(m, dtype=np.int64).reshape(-1, 1))]
+            mesh = meshio.Mesh(cracks.pop("points").reshape(-1, 3), vertices, point_data=cracks)
+            meshio.write(tmp, mesh, binary=True)
+            os.replace(tmp, self.frame_dir / crack_name)
+            self.crack_entries = [e for e in self.crack_entries if e[1] != f"frames/{crack_name}"] + [
+                (float(time), f"frames/{crack_name}")]
         self.write_index()
         return path
 
     def write_index(self) -> None:
-        """frames.pvd listing self.entries, replaced atomically."""
-        lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
-        for t, f in self.entries:
-            lines.append(f'    <DataSet timestep="{t:.9e}" group="" part="0" file="{f}"/>')
-        lines += ["  </Collection>", "</VTKFile>", ""]
-        path = self.run_dir / "frames.pvd"
-        tmp = path.with_name("frames.pvd.tmp")
-        tmp.write_text("\n".join(lines))
-        os.replace(tmp, path)
+        """frames.pvd (and cracks.pvd) listing the entries, replaced atomically."""
+        write_pvd(self.run_dir / "frames.pvd", self.entries)
+        if self.crack_entries:
+            write_pvd(self.run_dir / "cracks.pvd", self.crack_entries)
+
+
+def write_pvd(path: Path, entries) -> None:
+    """A ParaView collection of (time [s], file) entries, replaced atomically."""
+    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+             "  <Collection>"]
+    for t, f in entries:
+        lines.append(f'    <DataSet timestep="{t:.9e}" group="" part="0" file="{f}"/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text("\n".join(lines))
+    os.replace(tmp, path)

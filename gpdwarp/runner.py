@@ -303,7 +303,7 @@ class Run:
             )
         self.checkpoint_interval = float(checkpoint_interval)
         self.guard = Guard(self.model, domain_padding)
-        self.ledger = EnergyLedger(self.model)
+        self.ledger = EnergyLedger(self.model, reference_bonded=self.solver.damage_law_code == 2)
         if _existing_dir is not None:
             self.out = Path(_existing_dir)
         else:
@@ -481,7 +481,7 @@ class Run:
         device memory, which the next steps overwrite: copied, so that a record, the last good
         state kept for a failure report, and what the scene's probes keep stay what they were."""
         host = self.state.numpy()
-        host["pair_broken"] = self.solver.pair_broken.numpy()  # solver-owned, derived from the damage
+        host.update(self.solver.output_arrays())
         if self.device.is_cpu:
             host = {k: v.copy() for k, v in host.items()}
         return host

@@ -8,14 +8,13 @@ material, Weibull strength. The paper gives no thickness: 20 mm is 0.4 D (ISRM p
 >= 2, gpdwarp.fragments) plus settle_time, or time_cap.
 """
 
-import numpy as np
-
 from gpdwarp.bend import first_wave_arrival, notched_semicircular_bend, rigid_contact_zone, summarize_bend
 from gpdwarp.crack import CrackTracker, summarize_crack
 from gpdwarp.fracture import FractureProbe
 from gpdwarp.heterogeneity import weibull_strength
 from gpdwarp.params import Param
 from gpdwarp.scene import Scene, register
+from gpdwarp.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 
 DIAMETER, NOTCH_LENGTH, SPAN = 0.050, 0.005, 0.0333  # [m]
 
@@ -32,6 +31,7 @@ class NSCB(Scene):
         "ramp_time": Param(20.0e-6, "s", "head speed ramp from rest (docs/nscb.md: shorter ramps shatter the disc)", low=0.0, high=1e-3),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
+        "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
         "support_radius": Param(2.5e-3, "m", "radius of the two support pins", low=0.5e-3, high=0.02),
         "head_radius": Param(None, "m", "loading-head pin radius; none = flat bar end", low=0.5e-3, high=0.1, optional=True),
         "friction": Param(0.0, "-", "Coulomb friction of the pins (and of a pin head)", low=0.0, high=2.0),
@@ -57,8 +57,9 @@ class NSCB(Scene):
         breakable = ~rigid_contact_zone(s.positions, s.supports, p["protect_depth"])
         model = s.builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
         self.crack = CrackTracker(model, s.notch_tip, speed_window=p["speed_window"])
-        self.fracture = FractureProbe(model, fragment_interval=float("inf"))  # damage fractions; fragments: _fragments
-        return model, {"damage": True}
+        # damage fractions every record; fragments every record too (measure), to time the split
+        self.fracture = FractureProbe(model, fragment_interval=float("inf"), damage_law=p["damage_law"])
+        return model, {"damage": True, "damage_law": p["damage_law"]}
 
     def measure(self, model, host, time):
         self._host = host
@@ -68,13 +69,7 @@ class NSCB(Scene):
         return row
 
     def _fragments(self, host):
-        # recount when a particle fails or a pair is cut: pairs are cut after the release, when the
-        # damage count may no longer change (FractureProbe's cache looks at the damage only)
-        damage, cut = host["particle_damage"], host.get("pair_broken")
-        key = (int(np.count_nonzero(damage)), -1 if cut is None else int(np.count_nonzero(cut)))
-        if key != getattr(self, "_fragment_key", None):
-            self._fragment_key, self._fragment_last = key, self.fracture.counter(damage, cut)
-        return self._fragment_last
+        return self.fracture.fragments(host)
 
     def done(self, history):
         split = [r["time"] for r in history if r["fragments"] >= 2]

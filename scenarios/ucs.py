@@ -8,11 +8,23 @@ stop_ratio x peak and the fragment count has not changed for settle_time, or at 
 
 from gpdwarp.fracture import FractureProbe, summarize_fracture
 from gpdwarp.heterogeneity import weibull_strength
+from gpdwarp.material import Material
 from gpdwarp.params import Param
 from gpdwarp.scene import Scene, register
+from gpdwarp.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
 
 SIZE = PAPER_PRISM
+# The platen's speed ramp (docs/fracture.md, "Loading"): a quarter of the expected time to the
+# peak (a nominal strain of about 0.4%: 0.27-0.42% in the paper's Table 3 and in docs/studies),
+# at most the prism's lateral transit time 2 W / c_0 = 29 us (which keeps the slow cases'
+# lateral ringing small) and at least one bar-wave transit of its height H / c_0 = 17 us: a
+# shorter ramp is an impact, a compression wave of rho c v (195 MPa at 20 m/s) that crushes the
+# loaded end before the rest is loaded. With it the rate is reached before the peak up to about
+# 30 m/s, at 40 m/s about at it (the strain_rate_at_peak column says where).
+EXPECTED_PEAK_STRAIN = 0.004
+RAMP_FRACTION_OF_PEAK_TIME = 0.25
+MAX_RAMP_TIME = 30.0e-6
 
 
 @register
@@ -24,22 +36,32 @@ class UCS(Scene):
         "speed": Param(2.0, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=200.0, low_open=True),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
+        "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
         "strain_cap": Param(0.02, "-", "nominal strain at which the run stops at the latest", low=0.0, high=0.2, low_open=True),
         "stop_ratio": Param(0.3, "-", "stop once both platen stresses < stop_ratio x peak ...", low=0.0, high=1.0),
         "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),
-        "ramp_time": Param(30.0e-6, "s", "platen speed ramp from rest (see docs/fracture.md)", low=0.0, high=1.0e-2),
+        "ramp_time": Param(None, "s", "platen speed ramp from rest; none = 1/4 of the expected time to the peak, "
+                           "within 17-30 us (docs/fracture.md)", low=0.0, high=1.0e-2, optional=True),
     }
 
     def check(self):
         check_spacing(self.p["dx"], SIZE)
 
     @property
+    def ramp_time(self):
+        """The platen's speed ramp [s]: the parameter, or the rule above."""
+        if self.p["ramp_time"] is not None:
+            return self.p["ramp_time"]
+        transit = SIZE[1] / Material().bar_wave_speed
+        return min(MAX_RAMP_TIME, max(transit, RAMP_FRACTION_OF_PEAK_TIME * self._peak_time_estimate))
+
+    @property
     def duration(self):
-        return self.p["strain_cap"] * SIZE[1] / self.p["speed"] + 0.5 * self.p["ramp_time"]
+        return self.p["strain_cap"] * SIZE[1] / self.p["speed"] + 0.5 * self.ramp_time
 
     @property
     def _peak_time_estimate(self):
-        return 0.004 * SIZE[1] / self.p["speed"]  # peak strains are a few 0.1%
+        return EXPECTED_PEAK_STRAIN * SIZE[1] / self.p["speed"]
 
     @property
     def record_interval(self):
@@ -50,18 +72,18 @@ class UCS(Scene):
         return self._peak_time_estimate / 8.0
 
     def build(self, device):
-        builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.p["ramp_time"])
+        builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.ramp_time)
         sigma_c = weibull_strength(builder.particle_count, self.p["omega"], builder.material.sigma_c, self.p["seed"])
         breakable = ~platen_layers(positions, self.probe.axis, self.p["dx"])
         model = builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
-        self.fracture = FractureProbe(model, fragment_interval=min(5.0e-6, self._peak_time_estimate / 40.0))
-        return model, {"damage": True}
+        self.fracture = FractureProbe(model, fragment_interval=min(5.0e-6, self._peak_time_estimate / 40.0),
+                                      damage_law=self.p["damage_law"])
+        return model, {"damage": True, "damage_law": self.p["damage_law"]}
 
     def measure(self, model, host, time):
         row = self.probe.measure(model, host, time)
         row.update(self.fracture.measure(host, time))
-        self._last_damage = host["particle_damage"]
-        self._last_pair_broken = host.get("pair_broken")
+        self._last_host = host
         return row
 
     def done(self, history):
@@ -76,17 +98,18 @@ class UCS(Scene):
         return history[0]["time"] < now["time"] - self.p["settle_time"] and min(recent) == max(recent)
 
     def summarize(self, history, model):
-        out = summarize_fracture(history, self.fracture, self._last_damage, self._last_pair_broken)
+        out = summarize_fracture(history, self.fracture, self._last_host)
         out["strain_rate"] = self.p["speed"] / SIZE[1]
         # the platen is still ramping up at the peak of the fast cases (from 20 m/s on at the
         # default ramp): the rate the specimen failed at, next to the nominal one above
-        ramp, t_peak = self.p["ramp_time"], out.get("peak_time")
+        ramp, t_peak = self.ramp_time, out.get("peak_time")
         if t_peak is not None:
             speed = self.p["speed"] * (1.0 if ramp <= 0.0 or t_peak >= ramp else t_peak / ramp)
             out["platen_speed_at_peak"] = speed
             out["strain_rate_at_peak"] = speed / SIZE[1]
         out["seed"] = self.p["seed"]
+        out["ramp_time"] = ramp
         return out
 
     def fragment_ids(self, model, host):
-        return self.fracture.fragments(host["particle_damage"], host.get("pair_broken"))["labels"]
+        return self.fracture.fragments(host)["labels"]
