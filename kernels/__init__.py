@@ -4,5 +4,5 @@ Import as `gpdwarp.kernels.<topic>`.
 """
 
 KERNEL_MODULES = (
-    "sph", "neighbours", "material", "correction", "stress", "damage", "forces", "contact", "integrate", "floor"
+    "sph", "neighbours", "material", "correction", "stress", "damage", "pairs", "forces", "contact", "integrate", "floor"
 )

@@ -30,9 +30,11 @@ users, docs/experiments/README.md what its variants measured):
    each weight change frees at fixed displacement (first order: the pair's force times the
    change of its effective relative displacement) is spent from the pair's budget, its share
    of the fracture energy (G_I for tensile facets, G_II for shear facets) over a unit of crack
-   area (FACET_MOMENT_DENSITY): q = spent / budget. A pair is broken at q = 1, or once both
-   its weights are below BROKEN_WEIGHT (no traction left); a broken pair opens freely and
-   slides on friction.
+   area (FACET_MOMENT_DENSITY): q = spent / budget. A pair is broken at q = 1, once both its
+   weights are below BROKEN_WEIGHT (no traction left), or once its relative displacement
+   across the facet has passed the cohesive law's critical opening and slip, w_c = 2 G / its
+   tensile strength and 2 G_II / its cohesion (sqrt((d_n+ / w_I)^2 + (d_t / w_II)^2) >= 1);
+   a broken pair opens freely and slides on friction.
 4. **Closure** (`effective_relative_displacement`): while a cut pair is shorter along the
    facet normal than in the reference configuration (d . n < 0, the crack closed), its normal
    part keeps its full weight: closed cracks carry compression, from zero gap and with the
@@ -321,6 +323,8 @@ def update_pair_softening(
     hb_s: float,
     normal_budget: float,
     tangential_budget: float,
+    fracture_energy: float,
+    shear_fracture_energy: float,
     residual_friction: float,
     time: float,
     # outputs
@@ -388,7 +392,12 @@ def update_pair_softening(
         q = q_old
         if freed > 0.0:
             q = wp.min(q_old + freed / budget, 1.0)
-        if wp.max(w[0], w[1]) < BROKEN_WEIGHT:
+        # a crack opened or slid past the critical opening of its cohesive law, w_c = 2 G / strength,
+        # has no cohesion left across it, whatever the weights' energy says (pairs near the edge
+        # of the kernel support barely load their particles and would never spend their budget)
+        opening = wp.max(dn, 0.0) * strength[0] / (2.0 * fracture_energy)
+        sliding = wp.length(d - dn * n) * strength[1] / (2.0 * shear_fracture_energy)
+        if wp.max(w[0], w[1]) < BROKEN_WEIGHT or opening * opening + sliding * sliding >= 1.0:
             q = 1.0  # no traction left: broken, whatever the budget says
         if q >= 1.0 and q_old < 1.0:
             # cohesion spent: the crack opens freely and slides on friction
@@ -454,6 +463,8 @@ def launch_update_pair_softening(model, solver, state_in, state_out, time):
             mat.hb_s,
             mat.fracture_energy * model.dx**2 / FACET_MOMENT_DENSITY[0],
             mat.shear_fracture_energy * model.dx**2 / FACET_MOMENT_DENSITY[1],
+            mat.fracture_energy,
+            mat.shear_fracture_energy,
             RESIDUAL_FRICTION,
             float(time),
         ],

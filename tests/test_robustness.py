@@ -756,16 +756,18 @@ def interrupted_at(out: Path, step: int, params: dict) -> None:
         run.execute()
 
 
-def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path):
+@pytest.mark.parametrize("law", ["particle", "pair"])
+def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path, law):
     """Restart points before damage, between the first failure and the contact check that
     switches particle contact on (CONTACT_CHECK_INTERVAL), and after: every state array,
-    solver array (correction matrices, cut pairs, damage counter) and history row equal.
+    solver array (correction matrices, cut pairs, damage counter; under the pair law its pair
+    weights, softening and facets) and history row equal.
 
     With solver.reset_caches() alone, instead of the saved solver arrays, the correction
     matrices come back the same, but the damage counter restarts at 0, contact switches on
     up to 19 steps early and the cut pairs are rebuilt from the final damage only: that is
     why the checkpoint carries the solver's arrays (printed here, not asserted)."""
-    params = {**TINY_UCS, "speed": 4.0}
+    params = {**TINY_UCS, "speed": 4.0, "damage_law": law}
     whole = Run(UCS(params), tmp_path / "whole", quiet=True, frame_interval=1e-4)
     whole.execute()
     first = min(int(r["step"]) for r in whole.history if r["damaged_fraction"] > 0)

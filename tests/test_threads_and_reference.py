@@ -9,9 +9,9 @@ from gpdwarp.reference_numpy import NumpyElasticStep
 from gpdwarp.scenarios.ucs import UCS
 
 
-def run_fracture(threads: int, steps: int = 400):
+def run_fracture(threads: int, steps: int = 400, law: str = "particle"):
     """A coarse ucs specimen loaded hard enough to fail and bring contact in, run for `steps` steps."""
-    scene = UCS({"dx": 5.0e-3, "speed": 20.0, "ramp_time": 5.0e-6})
+    scene = UCS({"dx": 5.0e-3, "speed": 20.0, "ramp_time": 5.0e-6, "damage_law": law})
     model, options = scene.build("cpu")
     solver = GPDSolver(model, threads=threads, **options)
     a, b = model.state(), model.state()
@@ -22,15 +22,18 @@ def run_fracture(threads: int, steps: int = 400):
     return a.numpy(), solver
 
 
-def test_bit_identical_for_one_and_two_threads():
-    """Every pair kernel gathers over its own particle, so the split of the particle range over
-    threads cannot change a single bit (kernels/launch.py)."""
-    one, s1 = run_fracture(1)
-    two, s2 = run_fracture(2)
+@pytest.mark.parametrize("law", ["particle", "pair"])
+def test_bit_identical_for_one_and_two_threads(law):
+    """Every pair kernel gathers over its own particle (the pair law's softening writes each
+    pair from its lower-index end only), so the split of the particle range over threads cannot
+    change a single bit (kernels/launch.py)."""
+    one, s1 = run_fracture(1, law=law)
+    two, s2 = run_fracture(2, law=law)
     assert np.count_nonzero(one["particle_damage"]) > 0 and s1.contact_active  # damage and contact exercised
     for name in one:
         assert np.array_equal(one[name], two[name]), name
-    assert np.array_equal(s1.pair_broken.numpy(), s2.pair_broken.numpy())
+    for name in ("pair_broken", "pair_weight", "pair_softening", "pair_facet", "particle_facet_normal"):
+        assert np.array_equal(getattr(s1, name).numpy(), getattr(s2, name).numpy()), name
 
 
 def test_numpy_reference_matches_warp_forces(rng):
