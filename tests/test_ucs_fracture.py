@@ -81,7 +81,8 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
         assert key in summary, key
     # the platen speed at the peak, from the scene's ramp law, against the platen's recorded travel:
     # a central difference of a displacement that is quadratic (ramp) or linear in time is exact
-    # up to the records' float rounding, hence 1%; at 20 m/s the peak comes during the 30 us ramp
+    # up to the records' float rounding, hence 1%; at 20 m/s and dx = 5 mm the peak comes just
+    # before the end of the 17 us ramp (scenarios/ucs.py)
     import csv
 
     rows = list(csv.DictReader(open(out / "history.csv")))
