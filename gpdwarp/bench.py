@@ -76,6 +76,38 @@ ROUNDS = 3  # interleaved rounds of the goal timings (see run_bench)
 BENCH_STRAIN = (2.0e-4, -1.0e-3, 2.0e-4)  # uniform strain of the benchmarked state (x, y = load axis, z)
 
 
+# the pair law's benchmarked state: this share of the particles has a crack facet (normal along
+# x, the lateral direction of the prism) and its pairs are cut, half-way softened, so that the
+# kernels run their cut-pair branches on about 30% of the pairs (the state near the peak)
+BENCH_FACET_FRACTION = 0.1
+
+
+def apply_bench_cracks(model, solver, state) -> None:
+    """Facets on every k-th particle (BENCH_FACET_FRACTION) and their pairs cut at weights (0.5, 1)."""
+    n = model.particle_count
+    facet = np.arange(0, n, int(round(1.0 / BENCH_FACET_FRACTION)))
+    damage = np.zeros(n, np.int32)
+    damage[facet] = 1
+    state.particle_damage.assign(damage)
+    state.particle_damage_time.assign(np.where(damage != 0, 0.0, -1.0).astype(np.float32))
+    normals = np.zeros((n, 3), np.float32)
+    normals[facet, 0] = 1.0
+    solver.particle_facet_normal.assign(normals)
+    strengths = np.zeros((n, 3), np.float32)
+    strengths[facet] = (model.material.uniaxial_tensile_strength, model.material.cohesion_ratio * model.material.sigma_c, 1.0)
+    solver.particle_facet_strength.assign(strengths)
+    off = model.neighbour_offsets.numpy()
+    owner = np.repeat(np.arange(n), np.diff(off))
+    idx = model.neighbour_indices.numpy()[: model.pair_count]
+    p = np.where(damage[owner] != 0, owner, idx)  # the facet particle of each pair that has one
+    cut = (damage[owner] != 0) | (damage[idx] != 0)
+    pair_facet = solver.pair_facet.numpy()
+    pair_facet[: model.pair_count][cut] = p[cut]
+    for name in ("pair_weight", "pair_weight_next"):
+        getattr(solver, name).numpy()[: model.pair_count][cut] = (0.5, 1.0)
+    solver.pair_softening.numpy()[: model.pair_count][cut] = 0.5
+
+
 def apply_bench_strain(model, state) -> np.ndarray:
     """Give `state` the benchmark's uniform strain (u = BENCH_STRAIN * X); returns X [m], float64."""
     X = model.reference_positions_host.astype(np.float64)
@@ -96,15 +128,21 @@ class SizeBench:
         scene = UCS({"dx": dx})
         model, _ = scene.build(device)
         self.model = model
-        fracture = GPDSolver(model, damage=True, threads=threads)
+        fracture = GPDSolver(model, damage=True, damage_law="particle", threads=threads)
+        pair = GPDSolver(model, damage=True, damage_law="pair", threads=threads)
         elastic = GPDSolver(model, damage=False, threads=threads)
         a, b = model.state(), model.state()
-        self.fracture, self.elastic, self.a, self.b = fracture, elastic, a, b
+        pa, pb = model.state(), model.state()
+        self.fracture, self.pair, self.elastic, self.a, self.b = fracture, pair, elastic, a, b
         dt = fracture.stable_time_step()
         # a realistic strain state, then contact switched on as after the first failure
         X = apply_bench_strain(model, a)
         fracture.update_forces(a)
         fracture.contact_active = True
+        apply_bench_strain(model, pa)
+        apply_bench_cracks(model, pair, pa)
+        pair.update_forces(pa)
+        pair.contact_active = True
         t_new = a.time + dt
         times = {}
         times["neighbour_build"] = _timeit(
@@ -132,6 +170,7 @@ class SizeBench:
         out = wp.zeros_like(values)
         self.goal_timings = {
             "fracture_step": lambda: fracture.step(a, b, dt),
+            "pair_law_step": lambda: pair.step(pa, pb, dt),
             "elastic_step": lambda: elastic.step(a, b, dt),
             "floor_pair_pass": lambda: launch_split(
                 floor_kernels.pair_pass_floor, model, threads, [model.neighbour_offsets, model.neighbour_indices, values],
@@ -180,7 +219,12 @@ class SizeBench:
             "elastic_particle_steps_per_second": n / times["elastic_step"],
             "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
             "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
-            "bytes_per_particle": array_bytes(model, self.a, self.b, self.fracture, points=n) / n,
+            "pair_law_over_particle_law_step": times["pair_law_step"] / times["fracture_step"],
+            # the twin map of the pairs lives on the model once the pair law asked for it: the particle law's
+            # figure leaves it out
+            "bytes_per_particle": (array_bytes(model, self.a, self.b, self.fracture, points=n)
+                                   - (model._pair_twin.capacity if model._pair_twin is not None else 0)) / n,
+            "pair_law_bytes_per_particle": array_bytes(model, self.a, self.b, self.pair, points=n) / n,
         }
         if self.numpy_seconds is not None:
             result["numpy_elastic_step_seconds"] = self.numpy_seconds
@@ -250,7 +294,9 @@ def format_report(report: dict) -> str:
         text = (f"{r['size']}: fracture step {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
                 f"elastic {r['elastic_particle_steps_per_second'] / 1e6:.2f} M; fracture step = "
                 f"{r['fracture_step_over_two_floor_passes']:.2f} x two floor passes; elastic/fracture = "
-                f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle")
+                f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle; pair-law step "
+                f"= {r['pair_law_over_particle_law_step']:.2f} x the particle law's "
+                f"({r['pair_law_bytes_per_particle']:.0f} bytes/particle)")
         if "speedup_over_numpy" in r:
             text += f"; NumPy reference {r['numpy_elastic_step_seconds'] * 1e3:.0f} ms/step, speed-up {r['speedup_over_numpy']:.1f}x"
         lines.append(text)
@@ -297,6 +343,9 @@ def goals_table(report: dict) -> str:
         if "speedup_over_numpy" in r:
             add(">= 10x the NumPy reference (60k)", f"{r['speedup_over_numpy']:.1f}x", r["speedup_over_numpy"] >= 10.0)
         add("elastic step <= 0.7x fracture step (60k)", f"{r['elastic_over_fracture_step']:.2f}", r["elastic_over_fracture_step"] <= 0.7)
+        if "pair_law_over_particle_law_step" in r:
+            add("pair-law fracture step <= 1.3x the particle law's (60k, 10% of the particles cracked)",
+                f"{r['pair_law_over_particle_law_step']:.2f}x", r["pair_law_over_particle_law_step"] <= 1.3)
     if "7.5k" in by and "480k" in by:
         ratio = (by["480k"]["seconds"]["fracture_step"] / by["480k"]["particles"]) / (
             by["7.5k"]["seconds"]["fracture_step"] / by["7.5k"]["particles"])
@@ -334,8 +383,10 @@ def markdown_report(report: dict, command: str, previous: str | None = None, gpu
         f"warp {report['machine']['warp']}, device {report['machine']['device']}. Times are the best of three "
         "means; the fracture step, the elastic step and the floor pass (the goals' timings) are taken in three "
         "rounds interleaved over all sizes, so that the ratios compare timings of the same minutes. ns per pair "
-        "divide by the neighbour pairs of the model. The fracture step has the damage check and "
-        "particle contact on (as after the first failure); the elastic step neither.", "",
+        "divide by the neighbour pairs of the model. The fracture step (the particle law, the default) has the "
+        "damage check and particle contact on (as after the first failure); the pair-law step has besides a crack "
+        "facet on 10% of the particles, whose pairs (about 30% of all) are cut and half softened; the elastic "
+        "step neither.", "",
         "```", format_report(report), "```", "",
         goals_table(report),
         gpu_note, "", kept])

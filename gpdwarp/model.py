@@ -192,8 +192,7 @@ class Model:
             self.neighbour_offsets = wp.array(offsets, dtype=wp.int32, device=d)
             self.neighbour_indices = wp.array(indices if len(indices) else np.zeros(1, np.int32), dtype=wp.int32, device=d)
         self.pair_count = int(self.neighbour_offsets.numpy()[-1])
-        self.pair_twin = wp.array(pair_twins(self.neighbour_offsets.numpy(), self.neighbour_indices.numpy()),
-                                  dtype=wp.int32, device=d)
+        self._pair_twin = None
         self.pair_gradient = wp.zeros(max(self.pair_count, 1), dtype=wp.vec3, device=d)
         correction_kernels.launch_pair_gradients(self)
 
@@ -218,6 +217,15 @@ class Model:
         self.cylinder_ramp_time = wp.array(np.array([c.ramp_time for c in rows], np.float32), dtype=float, device=d)
         self.cylinder_friction = wp.array(np.array([c.friction for c in rows], np.float32), dtype=float, device=d)
         self.cylinder_stiffness = PLANE_PENALTY_FACTOR * material.youngs_modulus * self.dx
+
+    @property
+    def pair_twin(self) -> wp.array:
+        """pair_twins() of the neighbour lists, int32 on the device; built when the pair law first
+        asks for it (4 B per pair that the other laws do not need)."""
+        if self._pair_twin is None:
+            self._pair_twin = wp.array(pair_twins(self.neighbour_offsets.numpy(), self.neighbour_indices.numpy()),
+                                       dtype=wp.int32, device=self.device)
+        return self._pair_twin
 
     def plane_index(self, name: str) -> int:
         for k, p in enumerate(self.planes):

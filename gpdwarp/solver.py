@@ -132,6 +132,7 @@ class GPDSolver:
         self.particle_facet_flag = wp.zeros(n if pair_law else 1, dtype=wp.int32, device=d)
         if pair_law:
             self.particle_dirty.zero_()
+            model.pair_twin  # noqa: B018  (built now, not inside the first step)
         self.contact_active = False
         if self.contact_enabled:
             self.particle_position = wp.zeros(n, dtype=wp.vec3, device=d)

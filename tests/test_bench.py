@@ -5,11 +5,13 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from gpdwarp.bench import HAND_WRITTEN_MARKER
 
 KERNELS = ("neighbour_build", "correction_matrices", "deformation_and_stress_with_damage_check",
            "stress_divergence_hourglass_viscosity", "particle_contact", "integration", "fracture_step",
-           "elastic_step", "floor_pair_pass")
+           "elastic_step", "floor_pair_pass", "pair_law_step")
 
 
 def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):
@@ -29,6 +31,12 @@ def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):
     # flag 1 B per pair) and two states of displacement, velocity, force, F and stress (2 x 108 B)
     floor = r["pairs"] * 17 / r["particles"] + 2 * 108
     assert floor < r["bytes_per_particle"] < 3 * floor
+    # the pair law's history on top: two weight buffers (vec2, 8 B each), facet index, softening and
+    # break time (4 B each) per pair, facet normal, strengths (12 B each) and flag (4 B) per particle
+    # and the twin map of the pairs (4 B per pair, kept on the model once the pair law asked for it)
+    extra = r["pair_law_bytes_per_particle"] - r["bytes_per_particle"]
+    assert extra == pytest.approx(32 * r["pairs"] / r["particles"] + 28, rel=0.01)
+    print(f"7.5k: pair-law step {r['pair_law_over_particle_law_step']:.2f} x the particle law's, +{extra:.0f} B/particle")
     print(f"7.5k: {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
           f"{r['bytes_per_particle']:.0f} B/particle (floor of the count {floor:.0f})")
 
