@@ -1,10 +1,12 @@
-"""Elastic verification problems with analytic answers, shared by the tests and `gpdwarp study convergence`."""
+"""Verification problems with known answers, shared by the tests, `gpdwarp study convergence` and
+docs/experiments: the bar-wave speed (elastic), a single defect in compression and a notched bar
+in tension (fracture)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.geometry import cuboid
+from gpdwarp.geometry import Slit, cuboid
 from gpdwarp.material import Material
 from gpdwarp.model import ModelBuilder
 from gpdwarp.solver import GPDSolver
@@ -51,3 +53,86 @@ def bar_wave_speed(dx: float, length: float = 0.24, section: float = 0.005, widt
         arrival.append((k + 1 + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)) * dt)  # parabolic peak
     speed = (xs[1] - xs[0]) / (arrival[1] - arrival[0])
     return {"speed": speed, "analytic": c0, "error": speed / c0 - 1.0, "particles": model.particle_count, "steps": steps}
+
+
+def break_pairs(solver, pairs: np.ndarray, facet: int, normal=(0.0, 0.0, 0.0)) -> None:
+    """Pair law: the listed pair entries (give both ends) broken by hand, as cut by `facet`'s
+    facet with `normal` (zero: no direction in which the crack closes, a cavity)."""
+    for name in ("pair_weight", "pair_weight_next"):
+        getattr(solver, name).numpy()[pairs] = 0.0
+    solver.pair_facet.numpy()[pairs] = facet
+    solver.pair_softening.numpy()[pairs] = 1.0
+    solver.particle_facet_normal.numpy()[facet] = np.asarray(normal, np.float32)
+    solver.particle_facet_strength.numpy()[facet] = (1.0, 1.0, 0.0)
+
+
+def single_defect(damage_law: str, stop_stress: float, max_failed: int = 500, dx: float = 2.0e-3,
+                  speed: float = 0.4) -> dict:
+    """The paper's 60 x 50 x 20 mm prism of uniform strength (omega none), with the particle nearest
+    its centre failed by hand before loading (under the pair law all its pairs broken, no closure
+    direction: a cavity), loaded at `speed` [m/s] until the platen stress reaches `stop_stress`
+    [Pa] or more than `max_failed` particles have failed. The known answer for a pore in
+    compression: short cracks from its poles that arrest (Sammis and Ashby 1986).
+
+    Returns stress [Pa] at the stop, the failed mask, each particle's distance from the pore [dx]
+    and the solver."""
+    from gpdwarp.runner import Run
+    from gpdwarp.scenarios.ucs import UCS
+
+    run = Run(UCS({"omega": None, "speed": speed, "dx": dx, "damage_law": damage_law}), None, quiet=True)
+    model, solver, state = run.model, run.solver, run.state
+    X = model.reference_positions_host.astype(np.float64)
+    pore = int(np.argmin(np.linalg.norm(X - X.mean(axis=0), axis=1)))
+    off = model.neighbour_offsets.numpy()
+    state.particle_damage.numpy()[pore] = 1
+    state.particle_damage_time.numpy()[pore] = 0.0
+    if damage_law == "pair":
+        own = np.arange(off[pore], off[pore + 1])
+        break_pairs(solver, np.concatenate([own, model.pair_twin.numpy()[own]]), pore)
+    else:
+        solver.reset_caches(state)
+    solver.update_forces(state)
+    top = model.plane_index("top")
+    stress, failed = 0.0, state.particle_damage.numpy() != 0
+    while stress < stop_stress and failed.sum() <= max_failed:
+        for _ in range(50):
+            solver.step(run.state, run.state_next, run.dt)
+            run.state, run.state_next = run.state_next, run.state
+        stress = float(run.state.plane_force.numpy()[:, top].sum()) / run.scene.probe.area
+        failed = run.state.particle_damage.numpy() != 0
+    return {"stress": stress, "failed": failed, "distance": np.linalg.norm(X - X[pore], axis=1) / model.dx,
+            "solver": solver}
+
+
+def notched_bar(dx: float = 2.0e-3, speed: float = 0.2, duration: float = 500.0e-6, damage_law: str = "pair",
+                material: Material | None = None) -> dict:
+    """A 60 x 20 x 10 mm bar of uniform strength with a notch (a slit a quarter of its height deep
+    at mid-length, x = 30 mm), its end layers clamped and pulled apart at `speed` [m/s] each after
+    a 20 us ramp (prescribed, elastic), run for `duration` [s]. The known answer: one mode I crack
+    from the notch tip through the ligament. Returns model, solver, final state, the energy the
+    damage dissipated [J] and the reference positions [m]."""
+    mat = material or Material()
+    L, W, T = 0.060, 0.020, 0.010
+    builder = ModelBuilder(mat, dx)
+    builder.add_particles(cuboid((L, W, T), dx))
+    builder.add_slit(Slit(point=(L / 2, 0.0, 0.0), normal=(1.0, 0.0, 0.0), lo=(-1, -1, -1), hi=(1, W / 4, 1)))
+    X = np.concatenate(builder._positions)
+    left, right = X[:, 0] < 1.5 * dx, X[:, 0] > L - 1.5 * dx
+    model = builder.finalize("cpu", breakable=~(left | right))
+    solver = GPDSolver(model, damage=True, damage_law=damage_law)
+    a, b = model.state(), model.state()
+    dt = solver.stable_time_step()
+    ramp = 20.0e-6
+    solver.update_forces(a)
+    for _ in range(int(duration / dt)):
+        solver.step(a, b, dt)
+        a, b = b, a
+        t = a.time
+        travel = 0.5 * t * t / ramp if t < ramp else t - 0.5 * ramp
+        u, v = a.particle_displacement.numpy(), a.particle_velocity.numpy()
+        u[left, 0], u[right, 0] = -speed * travel, speed * travel
+        v[left, 0], v[right, 0] = -speed * min(t / ramp, 1.0), speed * min(t / ramp, 1.0)
+        u[left | right, 1:] = 0.0
+        v[left | right, 1:] = 0.0
+    return {"model": model, "solver": solver, "state": a, "reference_positions": X,
+            "dissipated": float(np.sum(a.particle_damage_dissipation.numpy(), dtype=np.float64))}

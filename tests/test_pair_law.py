@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import warp as wp
 
-from gpdwarp import GPDSolver, Material, ModelBuilder
+from gpdwarp import Material
 from gpdwarp.fragments import BondFragmentCounter
-from gpdwarp.geometry import Slit, cuboid
 from gpdwarp.kernels import pairs as pair_kernels
 from gpdwarp.kernels.pairs import FACET_MOMENT_DENSITY, NO_FACET
 from gpdwarp.runner import Run
 from gpdwarp.scenarios.ucs import UCS
+from gpdwarp.verification import break_pairs, notched_bar, single_defect
 from helpers import block, reference_positions, set_displacement
 
 MAT = Material()
@@ -94,15 +94,9 @@ def cut_block(normal_axis: int = 0):
     owner, idx = expanded_pairs(model)
     mid = 0.006
     cross = (X[owner, normal_axis] - mid) * (X[idx, normal_axis] - mid) < 0
-    n = np.zeros(3, np.float32)
+    n = np.zeros(3)
     n[normal_axis] = 1.0
-    facet = 0
-    solver.particle_facet_normal.numpy()[facet] = n
-    solver.particle_facet_strength.numpy()[facet] = (1.0, 1.0, 0.0)
-    for name in ("pair_weight", "pair_weight_next"):
-        getattr(solver, name).numpy()[: model.pair_count][cross] = 0.0
-    solver.pair_facet.numpy()[: model.pair_count][cross] = facet
-    solver.pair_softening.numpy()[: model.pair_count][cross] = 1.0
+    break_pairs(solver, np.flatnonzero(cross), facet=0, normal=n)
     return model, solver, X, X[:, normal_axis] < mid
 
 
@@ -134,45 +128,6 @@ def test_closed_crack_carries_compression_and_open_crack_nothing(sign):
         assert abs(f_cut[left, 0].sum()) < 1e-4 * section
 
 
-def single_defect_run(law: str, stop_stress: float, max_failed: int = 500):
-    """The paper's prism at dx = 2 mm, uniform strength (omega none), 0.4 m/s, with the particle
-    nearest its centre failed by hand before loading (under the pair law: all its pairs broken,
-    without a closure direction: a cavity), loaded until the platen stress reaches stop_stress
-    or more than max_failed particles have failed. Returns (stress [Pa], failed mask, distance
-    from the pore [dx], solver)."""
-    run = Run(UCS({"omega": None, "speed": 0.4, "damage_law": law}), None, quiet=True)
-    model, solver, state = run.model, run.solver, run.state
-    X = reference_positions(model)
-    pore = int(np.argmin(np.linalg.norm(X - X.mean(axis=0), axis=1)))
-    off = model.neighbour_offsets.numpy()
-    if law == "pair":
-        own = np.arange(off[pore], off[pore + 1])
-        pairs = np.concatenate([own, model.pair_twin.numpy()[own]])
-        for name in ("pair_weight", "pair_weight_next"):
-            getattr(solver, name).numpy()[pairs] = 0.0
-        solver.pair_facet.numpy()[pairs] = pore
-        solver.pair_softening.numpy()[pairs] = 1.0
-        solver.particle_facet_normal.numpy()[pore] = 0.0  # no direction in which it closes
-        solver.particle_facet_strength.numpy()[pore] = (1.0, 1.0, 0.0)
-    state.particle_damage.numpy()[pore] = 1
-    state.particle_damage_time.numpy()[pore] = 0.0
-    solver.reset_caches(state) if law == "particle" else None
-    solver.update_forces(state)
-    area = run.scene.probe.area
-    top = model.plane_index("top")
-    stress = 0.0
-    while stress < stop_stress:
-        for _ in range(50):
-            solver.step(run.state, run.state_next, run.dt)
-            run.state, run.state_next = run.state_next, run.state
-        stress = float(run.state.plane_force.numpy()[:, top].sum()) / area
-        failed = run.state.particle_damage.numpy() != 0
-        if failed.sum() > max_failed:
-            break
-    distance = np.linalg.norm(X - X[pore], axis=1) / model.dx
-    return stress, failed, distance, solver
-
-
 def test_single_defect_arrests_under_the_pair_law_and_cascades_under_the_particle_law():
     """The known answer for a pore in compression (Sammis and Ashby 1986): short cracks from its
     poles that arrest. Loaded to 50% of the homogeneous prism's strength (92 MPa of 185):
@@ -184,43 +139,16 @@ def test_single_defect_arrests_under_the_pair_law_and_cascades_under_the_particl
       above the 6.9 MPa tensile strength from 13 MPa of load: the failure runs away (measured:
       more than 500 particles failed at 41.5 MPa, up to 13.7 dx away). Asserted: more than 500
       failed, 5 dx and more away, before 60 MPa, well under the 92 MPa of the pair law's check."""
-    stress, failed, distance, solver = single_defect_run("pair", 92.0e6)
+    r = single_defect("pair", 92.0e6)
+    stress, failed, distance, solver = r["stress"], r["failed"], r["distance"], r["solver"]
     broken = np.count_nonzero(solver.pair_softening.numpy()[: solver.model.pair_count] >= 1.0)
     print(f"pair law at {stress / 1e6:.1f} MPa: {failed.sum()} particles with a facet, farthest "
           f"{distance[failed].max():.1f} dx, {broken} listed pair entries broken")
     assert stress >= 92.0e6 and distance[failed].max() <= 5.0
-    stress, failed, distance, _ = single_defect_run("particle", 92.0e6)
+    r = single_defect("particle", 92.0e6)
+    stress, failed, distance = r["stress"], r["failed"], r["distance"]
     print(f"particle law at {stress / 1e6:.1f} MPa: {failed.sum()} failed, farthest {distance[failed].max():.1f} dx")
     assert failed.sum() > 500 and stress < 60.0e6 and distance[failed].max() > 5.0
-
-
-def notched_bar(dx: float = 2.0e-3, speed: float = 0.2, duration: float = 500.0e-6):
-    """A 60 x 20 x 10 mm bar with a notch (a slit a quarter of its height deep at mid-length),
-    uniform strength, its end layers clamped and pulled apart at `speed` each after a 20 us
-    ramp (prescribed, elastic). Pair law. Returns model, solver, final state, dissipation [J]."""
-    L, W, T = 0.060, 0.020, 0.010
-    builder = ModelBuilder(MAT, dx)
-    builder.add_particles(cuboid((L, W, T), dx))
-    builder.add_slit(Slit(point=(L / 2, 0.0, 0.0), normal=(1.0, 0.0, 0.0), lo=(-1, -1, -1), hi=(1, W / 4, 1)))
-    X0 = np.concatenate(builder._positions)
-    left, right = X0[:, 0] < 1.5 * dx, X0[:, 0] > L - 1.5 * dx
-    model = builder.finalize("cpu", breakable=~(left | right))
-    solver = GPDSolver(model, damage=True, damage_law="pair")
-    a, b = model.state(), model.state()
-    dt = solver.stable_time_step()
-    ramp = 20.0e-6
-    solver.update_forces(a)
-    for _ in range(int(duration / dt)):
-        solver.step(a, b, dt)
-        a, b = b, a
-        t = a.time
-        travel = 0.5 * t * t / ramp if t < ramp else t - 0.5 * ramp
-        u, v = a.particle_displacement.numpy(), a.particle_velocity.numpy()
-        u[left, 0], u[right, 0] = -speed * travel, speed * travel
-        v[left, 0], v[right, 0] = -speed * min(t / ramp, 1.0), speed * min(t / ramp, 1.0)
-        u[left | right, 1:] = 0.0
-        v[left | right, 1:] = 0.0
-    return model, solver, a, float(np.sum(a.particle_damage_dissipation.numpy(), dtype=np.float64)), X0
 
 
 def test_notched_bar_breaks_along_one_mode_I_crack():
@@ -231,7 +159,8 @@ def test_notched_bar_breaks_along_one_mode_I_crack():
     layers are 2 of 30); 90% of the broken pairs cross the notch plane x = 30 mm; the crack's
     facets are tensile. The energy the crack dissipated is printed beside G_I x ligament, not
     asserted: the weight changes free less than the budget (docs/fracture.md, 'The pair law')."""
-    model, solver, state, dissipated, X = notched_bar()
+    r = notched_bar()
+    model, solver, state, dissipated, X = r["model"], r["solver"], r["state"], r["dissipated"], r["reference_positions"]
     q = solver.pair_softening.numpy()[: model.pair_count]
     owner, idx = expanded_pairs(model)
     broken = q >= 1.0
