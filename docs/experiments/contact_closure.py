@@ -1,4 +1,4 @@
-"""Does crack closure by particle contact stop the pulverisation of the ucs specimen? (docs/fracture.md)
+"""Does crack closure by particle contact stop the pulverisation of the ucs specimen? (docs/experiments/README.md)
 
 Particle contact (kernels/contact.py) normally acts below 0.8 dx, so a damaged particle must be
 squeezed by 20% before it pushes back; under the 0.4% strain of a ucs peak it never does and a
@@ -25,7 +25,8 @@ print("|---|---|---|---|---|---|---|")
 for ratio, stiffness, speed in CASES:
     model.CONTACT_DISTANCE_RATIO, model.CONTACT_PENALTY_FACTOR = ratio, stiffness
     try:
-        s = Run(UCS({"speed": speed, "omega": 20.0, "seed": 1}), None, device="cpu", quiet=True).execute()
+        scene = UCS({"speed": speed, "omega": 20.0, "seed": 1, "damage_law": "particle"})
+        s = Run(scene, None, device="cpu", quiet=True).execute()
         print(f"| {ratio} | {stiffness} | {speed:g} | {s['peak_stress'] / 1e6:.1f} | {s['damaged_fraction']:.1%} | "
               f"{s['fragments']} | completed |", flush=True)
     except SimulationError as e:

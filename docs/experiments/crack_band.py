@@ -1,4 +1,4 @@
-"""Does a fracture energy stop the pulverisation? A crack-band softening experiment (docs/fracture.md).
+"""Does a fracture energy stop the pulverisation? A crack-band softening experiment (docs/experiments/README.md).
 
 NOT part of the package: this script swaps the stress and interaction-factor launchers of
 kernels/stress.py and kernels/damage.py for the ones below, for this process only. In place of the
@@ -157,6 +157,7 @@ if __name__ == "__main__":
     print("| G_f (J/m^2) | speed (m/s) | peak (MPa) | met the criterion | steps | stopped |")
     print("|---|---|---|---|---|---|")
     for speed in (2.0, 20.0):
-        s = runner.Run(UCS({"speed": speed, "omega": 20.0, "seed": 1}), None, device="cpu", quiet=True).execute()
+        scene = UCS({"speed": speed, "omega": 20.0, "seed": 1, "damage_law": "particle"})
+        s = runner.Run(scene, None, device="cpu", quiet=True).execute()
         print(f"| {FRACTURE_ENERGY[0]:g} | {speed:g} | {s['peak_stress'] / 1e6:.1f} | {s['damaged_fraction']:.1%} | "
               f"{s['steps']} | {s['stopped']} |", flush=True)

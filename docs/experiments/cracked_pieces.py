@@ -1,4 +1,4 @@
-"""Pieces of a run of the crack patches, whose failed particles may stay part of the rock (docs/fracture.md).
+"""Pieces of a run of the crack patches, whose failed particles may stay part of the rock (docs/experiments/README.md).
 
 The run's own `fragments` counts intact particles only; under crack_projection.patch and
 multi_crack.patch a cracked particle that has not been released still carries load and links

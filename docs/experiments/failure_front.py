@@ -1,4 +1,4 @@
-"""How fast does the failure spread through a ucs run? (docs/fracture.md, "Pulverisation")
+"""How fast does the failure spread through a ucs run? (docs/experiments/README.md)
 
 Reads the last frame of a run directory, takes the first 20 failures as the origin and prints,
 at 12 times between the first and the last failure, how many particles have failed and how far

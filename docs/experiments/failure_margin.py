@@ -1,4 +1,4 @@
-"""How close to failure is the rest of the specimen when the first particle fails? (docs/fracture.md)
+"""How close to failure is the rest of the specimen when the first particle fails? (docs/experiments/README.md)
 
 Runs the ucs scene (omega 20, seed 1, dx 2 mm, 2 m/s, default release) step by step to the
 first failure and, at that step, gives every intact breakable particle its load factor: the
@@ -24,7 +24,7 @@ wp.config.quiet = True
 from gpdwarp.scenarios.ucs import UCS  # noqa: E402
 from gpdwarp.solver import GPDSolver  # noqa: E402
 
-scene = UCS({"speed": 2.0, "omega": 20.0, "seed": 1})
+scene = UCS({"speed": 2.0, "omega": 20.0, "seed": 1, "damage_law": "particle"})
 model, options = scene.build("cpu")
 solver = GPDSolver(model, **options)
 a, b = model.state(), model.state()

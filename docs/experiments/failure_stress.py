@@ -1,4 +1,4 @@
-"""Under what stress do the particles of the ucs cascade fail? (docs/fracture.md)
+"""Under what stress do the particles of the ucs cascade fail? (docs/experiments/README.md)
 
 Runs the ucs scene (omega 20, seed 1, dx 2 mm; the default law) step by step until 80% of the
 particles have failed, keeps every particle's principal stresses in the step it fails (the
@@ -21,7 +21,7 @@ from gpdwarp.scenarios.ucs import UCS  # noqa: E402
 from gpdwarp.solver import GPDSolver  # noqa: E402
 
 speed = float(sys.argv[1]) if len(sys.argv) > 1 else 2.0
-scene = UCS({"speed": speed, "omega": 20.0, "seed": 1})
+scene = UCS({"speed": speed, "omega": 20.0, "seed": 1, "damage_law": "particle"})
 model, options = scene.build("cpu")
 solver = GPDSolver(model, **options)
 a, b = model.state(), model.state()

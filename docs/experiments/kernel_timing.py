@@ -38,7 +38,7 @@ def best(fn, repeat=5, rounds=5):
 
 print(f"{n} particles, {pairs / n:.1f} neighbours each")
 for threads in (1, 2):
-    solver = GPDSolver(model, damage=True, threads=threads)
+    solver = GPDSolver(model, damage=True, damage_law="particle", threads=threads)
     a, b = model.state(), model.state()
     a.particle_displacement.assign((X * np.array([2.0e-4, -1.0e-3, 2.0e-4])).astype(np.float32))
     a.particle_velocity.assign(np.random.default_rng(0).normal(size=(n, 3)).astype(np.float32))

@@ -1,4 +1,4 @@
-"""Does a slower traction release stop the pulverisation of the ucs specimen? (docs/fracture.md)
+"""Does a slower traction release stop the pulverisation of the ucs specimen? (docs/experiments/README.md)
 
 A failed particle's interaction factor falls from 1 to 0 over release_time (kernels/damage.py),
 by default dx / c_R (1 us at dx = 2 mm). A longer release lets a failed particle carry part of
@@ -26,7 +26,8 @@ print("|---|---|---|---|---|---|")
 for factor in (0.0, 1.0, 5.0, 20.0):
     for speed in (2.0, 20.0):
         SlowRelease.factor = factor
-        run = Run(SlowRelease({"speed": speed, "omega": 20.0, "seed": 1}), None, device="cpu", quiet=True)
+        scene = SlowRelease({"speed": speed, "omega": 20.0, "seed": 1, "damage_law": "particle"})
+        run = Run(scene, None, device="cpu", quiet=True)
         s = run.execute()
         t = [r["time"] for r in run.history]
         d = [r["damaged_fraction"] for r in run.history]

@@ -24,7 +24,7 @@ def strained_specimen(threads=None, damage=True, random_velocities=True):
     from gpdwarp.solver import GPDSolver
 
     model, _ = UCS({"dx": SIZES["60k"]}).build("cpu")
-    solver = GPDSolver(model, damage=damage, threads=threads)
+    solver = GPDSolver(model, damage=damage, damage_law="particle", threads=threads)
     state = model.state()
     X = apply_bench_strain(model, state)
     if random_velocities:

@@ -1,4 +1,4 @@
-"""Does re-forming a correction matrix over fewer pairs fail particles by itself? (docs/fracture.md)
+"""Does re-forming a correction matrix over fewer pairs fail particles by itself? (docs/experiments/README.md)
 
 When a failed particle's release completes, its neighbours drop it (and the pairs it cuts)
 from their correction matrices and deformation gradients (kernels/correction.py). For a
@@ -30,7 +30,7 @@ from gpdwarp.solver import GPDSolver
 
 T_END = 140.0e-6
 
-scene = UCS({"speed": 2.0, "omega": 20.0, "seed": 1})
+scene = UCS({"speed": 2.0, "omega": 20.0, "seed": 1, "damage_law": "particle"})
 model, options = scene.build("cpu")
 solver = GPDSolver(model, **options)
 a, b, scratch = model.state(), model.state(), model.state()
