@@ -1,9 +1,20 @@
 """Off-screen renders of a run directory's VTK frames: per-frame PNGs, a crack-evolution strip, a movie.
 
-Damaged particles (damage_mode != 0) are drawn opaque red; intact rock is coloured by the axial stress
--stress_yy in MPa (compression positive; `color="stress"`, the default) or drawn translucent grey
-(`color="grey"`). Three views share one camera each for the whole run, computed once from the first
-frame's bounds:
+Particle damage law (`damage` 0/1): damaged particles (damage_mode != 0) are drawn opaque red; intact rock
+is coloured by the axial stress -stress_yy in MPa (compression positive; `color="stress"`, the default) or
+drawn translucent grey (`color="grey"`).
+
+Pair damage law (`damage` the broken fraction of a particle's pairs; such frames also carry `facet_mode`):
+intact rock (damage == 0) is drawn translucent, coloured as above (opacity PAIR_INTACT_OPACITY, or the grey
+of `color="grey"`), the damaged particles (damage > 0) opaque, coloured by their broken fraction 0..1 (light
+to dark red, scalar bar "broken fraction of pairs"). Where the frame has frames/cracks_NNNNNN.vtu, every
+broken pair is a crack face: a thin disc of diameter CRACK_DISC_DIAMETER dx at the pair's current midpoint,
+normal to the facet that cut it, blue where the facet is tensile and magenta where it is shear (legend
+lower right; the cut view shows the faces within dx / 2 of the mid-plane); the damaged particles are then
+drawn at PAIR_DAMAGED_DIAMETER dx so that the faces show between them. Frames with more than
+MAX_CRACK_DISCS broken pairs draw an evenly spaced subset of them (see `crack_glyphs`; the label says so).
+
+Three views share one camera each for the whole run, computed once from the first frame's bounds:
 
     front    looking along -z at the whole specimen
     oblique  from front-right-above, the whole specimen
@@ -37,6 +48,20 @@ STRESS_NAME = "axial stress [MPa]"
 STRESS_CMAP = "viridis"  # has no red in it, so damaged (red) particles stay unmistakable
 OBLIQUE_DIRECTION = (1.0, 0.75, 1.6)  # camera direction from the specimen centre (x right, y up, z front)
 CUT_TOLERANCE = 1.0e-3
+PARTICLE_DIAMETER = 0.95  # drawn particle diameter / dx
+# pair damage law
+PAIR_INTACT_OPACITY = 0.22  # intact rock translucent, so the damaged particles and crack faces inside show
+PAIR_DAMAGED_DIAMETER = 0.55  # damaged particle diameter / dx where crack faces are drawn, so they show between
+DAMAGE_TITLE = "broken fraction of pairs"
+DAMAGE_SCALARS = "broken fraction"
+DAMAGE_CMAP_RANGE = (0.28, 1.0)  # the part of matplotlib's "Reds" used: light red (few broken) to dark red (all)
+CRACK_DISC_DIAMETER = 0.8  # crack-face disc diameter / dx
+CRACK_DISC_THICKNESS = 0.08  # crack-face disc thickness / dx
+CRACK_DISC_RESOLUTION = 12  # sides of the disc's polygon
+MAX_CRACK_DISCS = 20000  # more broken pairs than this in one render: an evenly spaced subset is drawn
+CRACK_RGB = {1: (0.0, 0.42, 1.0), 2: (0.86, 0.0, 0.78)}  # tensile blue, shear magenta: neither in viridis nor Reds
+CRACK_LABELS = {1: "tensile crack", 2: "shear crack"}
+CRACK_LEGEND_POSITION = (0.8, 0.03, 0.19, 0.07)  # x, y, width, height in the window: below the scalar bars
 GIF_MAX_FRAMES = 150
 GIF_MAX_WIDTH = 960
 STRIP_MAX_WIDTH = 3000
@@ -102,6 +127,22 @@ def read_frame(path: Path):
     return pv.read(str(path))
 
 
+def crack_path(frame) -> Path | None:
+    """frames/cracks_NNNNNN.vtu of a frame (a FrameInfo or its path) if the run wrote it (pair law), else None."""
+    path = Path(frame.path if isinstance(frame, FrameInfo) else frame)
+    if not path.name.startswith("frame_"):
+        return None
+    cracks = path.with_name("cracks_" + path.name[len("frame_"):])
+    return cracks if cracks.is_file() else None
+
+
+def read_cracks(frame):
+    """The crack points of a frame (pyvista UnstructuredGrid: one vertex per broken pair, point data
+    `normal`, `mode`, `facet_time`, `break_time`), or None where the run wrote none (particle law)."""
+    path = crack_path(frame)
+    return None if path is None else read_frame(path)
+
+
 def reference_points(mesh) -> np.ndarray:
     """Reference (undeformed) positions: point - displacement."""
     return np.asarray(mesh.points, dtype=np.float64) - np.asarray(mesh.point_data["displacement"], dtype=np.float64)
@@ -134,8 +175,71 @@ def axial_stress_mpa(mesh, axis: int = 1) -> np.ndarray:
     return -np.asarray(mesh.point_data["stress"], dtype=np.float64)[:, 4 * axis] / 1.0e6
 
 
+def fractional_damage(mesh) -> bool:
+    """Whether the frame's `damage` is a broken fraction of pairs (pair law, which also writes `facet_mode`)
+    rather than the particle law's 0/1."""
+    if "facet_mode" in mesh.point_data:
+        return True
+    if "damage" not in mesh.point_data:
+        return False
+    d = np.asarray(mesh.point_data["damage"])
+    return bool(np.any((d > 0.0) & (d < 1.0)))
+
+
 def damaged_mask(mesh) -> np.ndarray:
+    """Damaged particles: damage_mode != 0 (particle law), damage > 0 (pair law; the same particles)."""
+    if fractional_damage(mesh):
+        return np.asarray(mesh.point_data["damage"]) > 0.0
     return np.asarray(mesh.point_data["damage_mode"]) != 0
+
+
+def crack_disc(dx: float):
+    """The glyph of one crack face: a thin closed cylinder, diameter CRACK_DISC_DIAMETER dx, axis along x
+    (the axis `glyph` turns onto the normal)."""
+    pv = _pyvista()
+    return pv.Cylinder(center=(0.0, 0.0, 0.0), direction=(1.0, 0.0, 0.0), radius=0.5 * CRACK_DISC_DIAMETER * dx,
+                       height=CRACK_DISC_THICKNESS * dx, resolution=CRACK_DISC_RESOLUTION, capping=True)
+
+
+def crack_glyphs(cracks, dx: float, keep: np.ndarray | None = None, max_discs: int = MAX_CRACK_DISCS):
+    """Crack faces as discs: one `crack_disc(dx)` per broken pair, centred at its midpoint, normal to its facet.
+
+    Args:
+        cracks: the frame's crack points (`read_cracks`): points [m] with point data `normal` and `mode`.
+        dx: particle spacing [m].
+        keep: optional mask of the crack points to draw (the cut view's slab).
+        max_discs: at most this many discs; with more broken pairs an evenly spaced subset (in the order of
+            the file, i.e. of the pairs' owner particles, so spread over the specimen) is drawn, which keeps
+            a render of a frame with 10^5 broken pairs to a few seconds.
+
+    Returns:
+        (glyphs, shown, total): a pyvista PolyData with `shown` copies of the disc (point data `mode`
+        copied onto each copy's points; empty when `shown` is 0) and the number of broken pairs selected.
+    """
+    pv = _pyvista()
+    pts = np.asarray(cracks.points, dtype=np.float64).reshape(-1, 3)
+    idx = np.arange(len(pts)) if keep is None else np.flatnonzero(keep)
+    total = len(idx)
+    if total > max_discs:
+        idx = idx[np.unique(np.linspace(0, total - 1, max_discs).round().astype(np.int64))]
+    centres = pv.PolyData(pts[idx])
+    if not len(idx):
+        return centres, 0, total
+    normal = np.asarray(cracks.point_data["normal"], dtype=np.float64).reshape(-1, 3)[idx]
+    length = np.linalg.norm(normal, axis=1, keepdims=True)
+    # a zero normal (should not occur) would collapse the glyph's orientation: point it along x instead
+    centres.point_data["normal"] = np.where(length > 0.0, normal / np.where(length > 0.0, length, 1.0), [1.0, 0.0, 0.0])
+    centres.point_data["mode"] = np.asarray(cracks.point_data["mode"], dtype=np.int32).reshape(-1)[idx]
+    glyphs = centres.glyph(orient="normal", scale=False, factor=1.0, geom=crack_disc(dx))
+    return glyphs, len(idx), total
+
+
+def _damage_cmap():
+    """Sequential light-to-dark red for the broken fraction (the light end stays visible on white)."""
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap
+
+    return ListedColormap(colormaps["Reds"](np.linspace(*DAMAGE_CMAP_RANGE, 256)), name="damage")
 
 
 def stress_limits(meshes, axis: int = 1) -> tuple[float, float]:
@@ -188,6 +292,7 @@ class FrameRenderer:
         self.plotter = self.pv.Plotter(off_screen=True, window_size=list(self.window_size))
         self.plotter.set_background(BACKGROUND)
         self.plotter.enable_parallel_projection()
+        self._damage_bar = None
         self.renders = 0
 
     def _cameras(self, points: np.ndarray) -> dict[str, Camera]:
@@ -214,10 +319,10 @@ class FrameRenderer:
         oblique = Camera(tuple(focal_o + d * dist), tuple(focal_o), (0.0, 1.0, 0.0), half_o)
         return {"front": front, "oblique": oblique, "cut": front}
 
-    def point_size(self, view: str) -> float:
-        """Particle diameter in pixels: dx at the view's scale."""
+    def point_size(self, view: str, diameter: float = PARTICLE_DIAMETER) -> float:
+        """Particle diameter in pixels: `diameter` dx at the view's scale."""
         pixels_per_metre = self.window_size[1] / (2.0 * self.cameras[view].parallel_scale)
-        return max(1.0, 0.95 * self.dx * pixels_per_metre)
+        return max(1.0, diameter * self.dx * pixels_per_metre)
 
     def _select(self, mesh, view: str):
         pts = np.asarray(mesh.points, dtype=np.float64)
@@ -230,35 +335,40 @@ class FrameRenderer:
             keep = np.abs(zref - self.z_mid) < self.dx * (1.0 - CUT_TOLERANCE)
         return pts, damaged, keep
 
-    def render(self, mesh, view: str, time: float | None = None, label: str | None = None) -> np.ndarray:
-        """One image (H x W x 3 uint8) of `mesh` in `view`."""
+    def _crack_keep(self, cracks, mesh, view: str, slab: np.ndarray) -> np.ndarray | None:
+        """Crack points to draw in `view`: all, or in the cut the faces of the slab's own pairs, those within
+        dx / 2 of the slab's current mid-plane (crack points carry no displacement: the mid-plane is the
+        reference one moved by the slab particles' mean z displacement)."""
+        if view != "cut":
+            return None
+        shift = float(np.mean(np.asarray(mesh.point_data["displacement"])[slab, 2])) if slab.any() else 0.0
+        z = np.asarray(cracks.points, dtype=np.float64).reshape(-1, 3)[:, 2]
+        return np.abs(z - (self.z_mid + shift)) < 0.5 * self.dx * (1.0 + CUT_TOLERANCE)
+
+    def render(self, mesh, view: str, time: float | None = None, label: str | None = None,
+               cracks=None) -> np.ndarray:
+        """One image (H x W x 3 uint8) of `mesh` in `view`.
+
+        Args:
+            mesh: the frame (`read_frame`).
+            view: one of VIEWS.
+            time: simulated time [s] for the label, or None.
+            label: the label's first word (default: the view's name).
+            cracks: the frame's crack points (`read_cracks`; pair law), drawn as crack-face discs, or None.
+        """
         if view not in self.cameras:
             raise ValueError(f"view {view!r} is not accepted; accepted: {', '.join(VIEWS)}")
-        pv, pl = self.pv, self.plotter
-        pts, damaged, keep = self._select(mesh, view)
-        size = self.point_size(view)
-        intact = keep & ~damaged
-        broken = keep & damaged
-        common = dict(render_points_as_spheres=True, point_size=size, reset_camera=False)
-        cloud = pv.PolyData(pts[intact])
-        if not cloud.n_points:
-            pl.remove_actor("intact")
-        elif self.color == "stress":
-            cloud.point_data[STRESS_NAME] = axial_stress_mpa(mesh, self.axis)[intact]
-            pl.add_mesh(cloud, name="intact", scalars=STRESS_NAME, cmap=STRESS_CMAP, clim=self.clim,
-                        scalar_bar_args=self._bar_args(), **common)
-        else:
-            pl.add_mesh(cloud, name="intact", color=INTACT_GREY, opacity=GREY_OPACITY, **common)
-        if broken.any():
-            pl.add_mesh(pv.PolyData(pts[broken]), name="damaged", color=DAMAGE_RGB, ambient=0.35, **common)
-        else:
-            pl.remove_actor("damaged")
-        n_shown = int(keep.sum())
-        text = label if label is not None else view
+        pl = self.plotter
+        pl.suppress_rendering = True  # the actors change below; render once, at the end
+        try:
+            text = self._update_actors(mesh, view, cracks)
+        finally:
+            pl.suppress_rendering = False
+        label = label if label is not None else view
         if self.show_time and time is not None:
-            text += f"   {format_time(time)}"
-        text += f"\ndamaged {int(broken.sum())} of {n_shown} particles shown"
-        pl.add_text(text, position="upper_left", font_size=self._font(11), color="black", name="label")
+            label += f"   {format_time(time)}"
+        pl.add_text(label + text, position="upper_left", font_size=self._font(11), color="black", name="label",
+                    render=False)
         cam = self.cameras[view]
         pl.camera.position = cam.position
         pl.camera.focal_point = cam.focal_point
@@ -270,11 +380,93 @@ class FrameRenderer:
         self.renders += 1
         return np.asarray(img)[:, :, :3].copy()
 
-    def _bar_args(self) -> dict:
+    def _update_actors(self, mesh, view: str, cracks) -> str:
+        """Replace the particle (and crack) actors with those of `mesh` in `view`; returns the label's lines
+        after the first."""
+        pv, pl = self.pv, self.plotter
+        pair = fractional_damage(mesh)
+        if not pair:
+            cracks = None  # a particle-law frame has no crack faces (a crack file would be stale)
+        pts, damaged, keep = self._select(mesh, view)
+        size = self.point_size(view)
+        intact = keep & ~damaged
+        broken = keep & damaged
+        common = dict(render_points_as_spheres=True, point_size=size, reset_camera=False)
+        cloud = pv.PolyData(pts[intact])
+        if not cloud.n_points:
+            pl.remove_actor("intact")
+        elif self.color == "stress":
+            cloud.point_data[STRESS_NAME] = axial_stress_mpa(mesh, self.axis)[intact]
+            translucent = {"opacity": PAIR_INTACT_OPACITY} if pair else {}
+            pl.add_mesh(cloud, name="intact", scalars=STRESS_NAME, cmap=STRESS_CMAP, clim=self.clim,
+                        scalar_bar_args=self._bar_args(pair), **translucent, **common)
+        else:
+            pl.add_mesh(cloud, name="intact", color=INTACT_GREY, opacity=GREY_OPACITY, **common)
+        if pair:
+            self._add_damage_bar()
+        if broken.any() and pair:
+            failed = pv.PolyData(pts[broken])
+            failed.point_data[DAMAGE_SCALARS] = np.asarray(mesh.point_data["damage"], dtype=np.float64)[broken]
+            if cracks is not None:
+                common["point_size"] = self.point_size(view, PAIR_DAMAGED_DIAMETER)
+            pl.add_mesh(failed, name="damaged", scalars=DAMAGE_SCALARS, cmap=_damage_cmap(), clim=(0.0, 1.0),
+                        show_scalar_bar=False, ambient=0.35, **common)
+        elif broken.any():
+            pl.add_mesh(pv.PolyData(pts[broken]), name="damaged", color=DAMAGE_RGB, ambient=0.35, **common)
+        else:
+            pl.remove_actor("damaged")
+        text = f"\ndamaged {int(broken.sum())} of {int(keep.sum())} particles shown"
+        return text + self._draw_cracks(cracks, mesh, view, keep)
+
+    def _add_damage_bar(self) -> None:
+        """The broken fraction's scalar bar, once per renderer: it stays for frames without damage, so the
+        images of a pair-law run share one layout."""
+        if self._damage_bar is not None:
+            return
+        pv = self.pv
+        mapper = pv.DataSetMapper(pv.PolyData())
+        mapper.lookup_table = pv.LookupTable(cmap=_damage_cmap(), scalar_range=(0.0, 1.0))
+        self._damage_bar = self.plotter.add_scalar_bar(mapper=mapper, **self._damage_bar_args())
+
+    def _draw_cracks(self, cracks, mesh, view: str, slab: np.ndarray) -> str:
+        """Crack-face discs coloured by mode and their legend (kept while the frames have crack files, also
+        with no broken pairs yet); returns the label's line about them ('' without a crack file)."""
+        pl = self.plotter
+        if cracks is None:
+            pl.remove_actor("cracks")
+            pl.remove_legend(render=False)
+            return ""
+        if pl.legend is None:
+            legend = pl.add_legend([[CRACK_LABELS[m], CRACK_RGB[m]] for m in sorted(CRACK_RGB)], bcolor="white",
+                                   border=False, loc=None, face="rectangle")
+            legend.SetPosition(*CRACK_LEGEND_POSITION[:2])
+            legend.SetPosition2(*CRACK_LEGEND_POSITION[2:])
+        glyphs, shown, total = crack_glyphs(cracks, self.dx, self._crack_keep(cracks, mesh, view, slab))
+        if shown:
+            lut = np.zeros((max(CRACK_RGB) + 1, 3), dtype=np.uint8)  # an unknown mode is drawn black
+            for m, colour in CRACK_RGB.items():
+                lut[m] = np.round(255 * np.asarray(colour))
+            mode = np.clip(np.asarray(glyphs.point_data["mode"]), 0, len(lut) - 1)
+            glyphs.point_data["crack rgb"] = lut[mode]
+            pl.add_mesh(glyphs, name="cracks", scalars="crack rgb", rgb=True, ambient=0.3, reset_camera=False)
+        else:
+            pl.remove_actor("cracks")
+        where = " in the slab" if view == "cut" else ""
+        sampled = f" ({shown} drawn)" if shown < total else ""
+        return f"\nbroken pairs{where} {total}{sampled}"
+
+    def _bar_args(self, pair: bool = False) -> dict:
+        """The axial-stress scalar bar; under the pair law in the upper half, the broken fraction's bar below."""
         comp = "xyz"[self.axis] * 2
+        y, height = (0.6, 0.28) if pair else (0.2, 0.6)
         return dict(title=f"-stress_{comp} [MPa]\ncompression +", vertical=True, color="black",
-                    position_x=0.86, position_y=0.2, width=0.06, height=0.6, fmt="%.1f",
+                    position_x=0.86, position_y=y, width=0.06, height=height, fmt="%.1f",
                     title_font_size=self._font(14), label_font_size=self._font(13))
+
+    def _damage_bar_args(self) -> dict:
+        return {"title": DAMAGE_TITLE.replace(" of ", "\nof "), "vertical": True, "color": "black",
+                "position_x": 0.86, "position_y": 0.2, "width": 0.06, "height": 0.28, "fmt": "%.1f", "n_labels": 6,
+                "title_font_size": self._font(14), "label_font_size": self._font(13)}
 
     def _font(self, size_at_800: int) -> int:
         """Font size scaled with the window height (pyvista sizes are fixed points)."""
@@ -365,12 +557,12 @@ def render_frames(renderer: FrameRenderer, frames: list[FrameInfo], views, out_d
     out_dir.mkdir(parents=True, exist_ok=True)
     written = {v: [] for v in views}
     for frame in _progress(frames, len(frames), "render"):
-        mesh = read_frame(frame.path)
+        mesh, cracks = read_frame(frame.path), read_cracks(frame)
         for view in views:
             path = frame_png(out_dir, view, frame)
-            _write_png(path, renderer.render(mesh, view, frame.time))
+            _write_png(path, renderer.render(mesh, view, frame.time, cracks=cracks))
             written[view].append(path)
-        del mesh
+        del mesh, cracks
     return written
 
 
@@ -381,7 +573,7 @@ def render_strip(renderer: FrameRenderer, frames: list[FrameInfo], views, path: 
     for view in views:
         row = []
         for frame in chosen:
-            row.append(renderer.render(read_frame(frame.path), view, frame.time))
+            row.append(renderer.render(read_frame(frame.path), view, frame.time, cracks=read_cracks(frame)))
         rows.append(np.hstack(row))
     strip = _downscale(np.vstack(rows), STRIP_MAX_WIDTH)
     path = Path(path)

@@ -101,7 +101,7 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
             new = [f for f in chosen if rendered.get(f.path, (None,))[0] != _mtime(f.path)]
             for frame in new:
                 stamp = _mtime(frame.path)
-                mesh = F.read_frame(frame.path)
+                mesh, cracks = F.read_frame(frame.path), F.read_cracks(frame)
                 if renderer is None:
                     renderer = F.FrameRenderer(mesh, F.run_dx(run_dir, mesh), window_size=window_size, color=color,
                                                clim=material_stress_limits(run_dir))
@@ -109,10 +109,10 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
                 for view in views:
                     path = F.frame_png(out, view, frame)
                     path.parent.mkdir(parents=True, exist_ok=True)
-                    F._write_png(path, renderer.render(mesh, view, frame.time))
+                    F._write_png(path, renderer.render(mesh, view, frame.time, cracks=cracks))
                     pngs[view] = path
                 rendered[frame.path] = (stamp, pngs)
-                del mesh
+                del mesh, cracks
             if frames:
                 last = frames
             if ended and not new:

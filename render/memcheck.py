@@ -42,11 +42,11 @@ def measure(run_dir: Path, renders: int = 60, window_size=(400, 400), views=("fr
         i = 0
         while i < renders:
             frame = frames[(i // len(views)) % len(frames)]
-            mesh = F.read_frame(frame.path)
+            mesh, cracks = F.read_frame(frame.path), F.read_cracks(frame)
             for view in views:
                 if i >= renders:
                     break
-                renderer.render(mesh, view, frame.time)
+                renderer.render(mesh, view, frame.time, cracks=cracks)
                 i += 1
                 if i == warmup:
                     base = rss_mib()

@@ -30,6 +30,19 @@ def tiny_run(tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="module")
+def pair_run(tmp_path_factory):
+    """ucs under the pair damage law at dx = 5 mm to its end: 480 particles, 14 frames, the last ones with
+    thousands of broken pairs in frames/cracks_NNNNNN.vtu; a few seconds on a CPU."""
+    from gpdwarp.runner import Run
+    from gpdwarp.scene import get_scene
+
+    out = tmp_path_factory.mktemp("render-pair") / "run"
+    scene = get_scene("ucs")({"dx": 0.005, "damage_law": "pair"})
+    Run(scene, out, device="cpu", quiet=True).execute()
+    return out
+
+
 # ---------------------------------------------------------------------------------- (a) frames on disk
 
 
@@ -173,6 +186,95 @@ def test_red_area_grows_with_damage(tmp_path):
     assert red["cut"][2] > 1.6 * red["front"][2]
     # ... and through the translucent grey rock of the grey mode
     assert red["grey front"][0] > 1.3 * red["front"][2]
+
+
+# ---------------------------------------------------------------------------------- (d) pair law: crack faces
+
+
+def _crack_pixels(img):
+    """Pixels of the tensile (blue) and shear (magenta) crack faces. Shaded to half brightness they still count;
+    no colour of viridis or of the broken-fraction reds, opaque or blended with the white background, does."""
+    img = np.asarray(img, dtype=np.int32)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    tensile = (b > 90) & (r < 0.2 * b) & (g < 0.7 * b)
+    shear = (r > 90) & (b > 80) & (g < 0.2 * np.minimum(r, b))
+    return int(tensile.sum()), int(shear.sum())
+
+
+def test_pair_law_renders_draw_damage_and_crack_faces(pair_run, tiny_run, tmp_path, capsys):
+    import imageio.v3 as iio
+
+    from gpdwarp.cli import main
+
+    frames = F.list_frames(pair_run)
+    last = frames[-1]
+    mesh, cracks = F.read_frame(last.path), F.read_cracks(last)
+    assert F.fractional_damage(mesh) and not F.fractional_damage(F.read_frame(F.list_frames(tiny_run)[0].path))
+    n = cracks.n_points
+    modes = np.asarray(cracks.point_data["mode"])
+    assert n > 100 and set(np.unique(modes)) == {1, 2}, "the run must end with tensile and shear broken pairs"
+
+    # one disc per broken pair, centred at the pair's midpoint, lying in the plane normal to its facet
+    dx = F.run_dx(pair_run, mesh)
+    assert dx == pytest.approx(0.005)
+    glyphs, shown, total = F.crack_glyphs(cracks, dx)
+    disc = F.crack_disc(dx)
+    assert shown == total == n
+    assert glyphs.n_points == n * disc.n_points and glyphs.n_cells == n * disc.n_cells
+    copies = np.asarray(glyphs.points, dtype=np.float64).reshape(n, disc.n_points, 3)
+    centres = np.asarray(cracks.points, dtype=np.float64)
+    # float32 glyph points (~1e-8 m rounding) against a disc of radius 2 mm: 1e-3 dx is tight and safe
+    np.testing.assert_allclose(copies.mean(axis=1), centres, rtol=0, atol=1e-3 * dx)
+    offset = copies - centres[:, None, :]
+    normal = np.asarray(cracks.point_data["normal"], dtype=np.float64)
+    signed = np.einsum("nkc,nc->nk", offset, normal)
+    assert np.abs(signed).max() <= 0.5 * F.CRACK_DISC_THICKNESS * dx * (1 + 1e-3)  # thin along the normal ...
+    radial = np.linalg.norm(offset - signed[:, :, None] * normal[:, None, :], axis=2)
+    assert radial.max() == pytest.approx(0.5 * F.CRACK_DISC_DIAMETER * dx, rel=1e-3)  # ... and 0.8 dx across
+    copied_modes = np.asarray(glyphs.point_data["mode"]).reshape(n, disc.n_points)
+    np.testing.assert_array_equal(copied_modes, np.repeat(modes[:, None], disc.n_points, axis=1))
+    few, shown, total = F.crack_glyphs(cracks, dx, max_discs=100)  # many broken pairs: a subset is drawn
+    assert (shown, total, few.n_points) == (100, n, 100 * disc.n_points)
+
+    # the images: translucent intact rock, opaque damaged particles coloured by their broken fraction, and the
+    # crack faces in both colours; without the crack file no face colour appears, with one but no broken pair
+    # only the legend's two swatches (a few pixels), and a particle-law frame ignores a crack file given to it
+    pixels = SMALL[0] * SMALL[1]
+    with F.make_renderer(pair_run, frames, window_size=SMALL) as r:
+        for view in F.VIEWS:
+            tensile, shear = _crack_pixels(r.render(mesh, view, last.time, cracks=cracks))
+            assert tensile > 0.02 * pixels and shear > 0.02 * pixels, (view, tensile, shear)
+            assert _crack_pixels(r.render(mesh, view, last.time)) == (0, 0), view
+            legend_only = _crack_pixels(r.render(F.read_frame(frames[0].path), view, 0.0,
+                                                 cracks=F.read_cracks(frames[0])))
+            assert max(legend_only) < 0.002 * pixels, (view, legend_only)
+        assert r.plotter.actors["intact"].GetProperty().GetOpacity() == pytest.approx(F.PAIR_INTACT_OPACITY)
+        r.render(mesh, "front", last.time, cracks=cracks)
+        damaged = r.plotter.actors["damaged"]
+        assert damaged.GetProperty().GetOpacity() == 1.0 and tuple(damaged.mapper.scalar_range) == (0.0, 1.0)
+        assert damaged.mapper.dataset.n_points == int((np.asarray(mesh.point_data["damage"]) > 0).sum())
+        assert F.DAMAGE_TITLE.replace(" of ", "\nof ") in r.plotter.scalar_bars
+    tiny_frames = F.list_frames(tiny_run)
+    with F.make_renderer(tiny_run, tiny_frames, window_size=SMALL) as r:
+        img = r.render(F.read_frame(tiny_frames[-1].path), "front", 0.0, cracks=cracks)
+        assert _crack_pixels(img) == (0, 0) and "cracks" not in r.plotter.actors
+        assert r.plotter.actors["intact"].GetProperty().GetOpacity() == 1.0
+
+    # the CLI writes the frames and the strip of a pair-law run
+    out = tmp_path / "r"
+    rc = main(["render", str(pair_run), "--frames", "--strip", "--every", "6", "--size", "160x160",
+               "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    chosen = F.select_frames(frames, 6)
+    assert chosen[-1] is frames[-1] and len(chosen) == 4  # 14 frames: 0, 6, 12 and the last
+    for view in F.VIEWS:
+        for frame in chosen:
+            assert iio.imread(F.frame_png(out, view, frame)).shape[:2] == (160, 160)
+        tensile, shear = _crack_pixels(iio.imread(F.frame_png(out, view, last)))
+        assert tensile > 0.02 * 160 * 160 and shear > 0.02 * 160 * 160, view
+    strip = iio.imread(out / "strip.png")
+    assert strip.shape[:2] == (3 * 160, 5 * 160)
+    assert min(_crack_pixels(strip[:, 4 * 160:])) > 3 * 0.02 * 160 * 160  # the last column: faces in every view
 
 
 # ---------------------------------------------------------------------------------- memory
