@@ -3,7 +3,8 @@
 Definitions (also in docs/fracture.md):
 - damaged fraction: the share of particles that have failed: met their criterion (under the
   pair law: have a crack facet; under the particle law: were released).
-- broken-pair fraction (pair law): the share of neighbour pairs whose cohesion is spent (q = 1).
+- broken-pair fraction (pair law): the share of neighbour pairs whose cohesion is spent (q = 1);
+  (phase field) whose either end is crack (damage >= 0.95).
 - crack initiation: the first record at which the damaged fraction reaches
   INITIATION_FRACTION (0.1% of the particles; a single weak particle failing is noise, a
   cluster of them is a crack). The first failure of any particle is reported too.
@@ -36,38 +37,56 @@ def failure_mode_label(tensile: float, shear: float) -> str:
     return "shear"
 
 
-def broken_pairs_by_mode(host: dict) -> tuple[float, float, float]:
-    """(broken, of them cut by tensile facets, by shear facets) as fractions of all pairs (pair law)."""
-    q = host["pair_softening"]
+def broken_pairs_by_mode(q: np.ndarray, mode: np.ndarray) -> tuple[float, float, float]:
+    """(broken, of them of mode 1 (tensile), of mode 2 (shear)) as fractions of all listed pairs,
+    from the pairs' softening q (broken at 1) and the mode of what broke them."""
     broken = q >= 1.0
-    if not broken.any():
-        return 0.0, 0.0, 0.0
-    mode = host["particle_damage"][host["pair_facet"][broken]]
-    n = q.size
-    return float(broken.sum() / n), float(np.count_nonzero(mode == 1) / n), float(np.count_nonzero(mode == 2) / n)
+    n = max(q.size, 1)
+    return (float(broken.sum() / n), float(np.count_nonzero(mode[broken] == 1) / n),
+            float(np.count_nonzero(mode[broken] == 2) / n))
 
 
 class FractureProbe:
     """Damage fractions every record; fragments every `fragment_interval` [s] of simulated time.
 
-    damage_law: "pair" (fragments over the bond graph, BondFragmentCounter) or "particle"
-    (intact particles over uncut pairs, FragmentCounter).
+    damage_law: "pair" or "phasefield" (fragments over the bond graph, BondFragmentCounter; under
+    the phase field a pair is broken when either end is crack, damage >= CRACK_DAMAGE) or
+    "particle" (intact particles over uncut pairs, FragmentCounter).
     """
 
     def __init__(self, model, fragment_interval: float, damage_law: str = "pair",
                  min_fraction: float = DEFAULT_MIN_FRACTION):
         self.damage_law = damage_law
+        self.bond_graph = damage_law in ("pair", "phasefield")
         self.pair_count = model.pair_count
-        self.counter = BondFragmentCounter(model) if damage_law == "pair" else FragmentCounter(model, min_fraction)
+        self.counter = BondFragmentCounter(model) if self.bond_graph else FragmentCounter(model, min_fraction)
+        off = model.neighbour_offsets.numpy()
+        self._owner = np.repeat(np.arange(model.particle_count), np.diff(off))
+        self._neighbour = model.neighbour_indices.numpy()[: model.pair_count]
         self.fragment_interval = fragment_interval
         self._next = 0.0
         self.last = {"labels": np.full(model.particle_count, 0, np.int32), "count": 1, "volumes": []}
         self._last_key = None
 
+    def pair_state(self, host: dict) -> tuple[np.ndarray, np.ndarray]:
+        """Bond-graph laws: each listed pair's softening (broken at 1) and the mode (1, 2) of what broke it."""
+        damage = host["particle_damage"]
+        if self.damage_law == "pair":
+            facet = host["pair_facet"][: self.pair_count]
+            cut = facet < damage.size  # kernels/pairs.py NO_FACET marks the pairs no facet cut
+            return host["pair_softening"][: self.pair_count], np.where(cut, damage[np.where(cut, facet, 0)], 0)
+        from gpdwarp.kernels.phasefield import CRACK_DAMAGE
+
+        d = host["phase_damage"]
+        ends = np.maximum(d[self._owner], d[self._neighbour])
+        q = np.where(ends >= CRACK_DAMAGE, 1.0, ends)
+        mode = np.where(d[self._owner] >= d[self._neighbour], damage[self._owner], damage[self._neighbour])
+        return q, mode
+
     def fragments(self, host: dict) -> dict:
         """The fragments of the state `host` (recounted only when the damage changed)."""
-        if self.damage_law == "pair":
-            q = host["pair_softening"][: self.pair_count]
+        if self.bond_graph:
+            q = self.pair_state(host)[0]
             key = int(np.count_nonzero(q >= 1.0))
             if key != self._last_key:
                 self.last = self.counter(q)
@@ -88,8 +107,8 @@ class FractureProbe:
             "tensile_fraction": np.count_nonzero(damage == 1) / n,
             "shear_fraction": np.count_nonzero(damage == 2) / n,
         }
-        if self.damage_law == "pair":
-            row["broken_pair_fraction"] = float(np.count_nonzero(host["pair_softening"][: self.pair_count] >= 1.0)
+        if self.bond_graph:
+            row["broken_pair_fraction"] = float(np.count_nonzero(self.pair_state(host)[0] >= 1.0)
                                                 / max(self.pair_count, 1))
         if time + 1e-15 >= self._next:
             self.fragments(host)
@@ -142,8 +161,8 @@ def summarize_fracture(history: list[dict], probe: FractureProbe, final_host: di
         shear_fraction=shear,
         initiation_threshold_fraction=INITIATION_FRACTION,
     )
-    if probe.damage_law == "pair":
-        broken, broken_tensile, broken_shear = broken_pairs_by_mode(final_host)
+    if probe.bond_graph:
+        broken, broken_tensile, broken_shear = broken_pairs_by_mode(*probe.pair_state(final_host))
         out.update(
             fragment_min_particles=probe.counter.min_size,
             fragments_by_min_size=final["counts_by_min_size"],

@@ -303,7 +303,7 @@ class Run:
             )
         self.checkpoint_interval = float(checkpoint_interval)
         self.guard = Guard(self.model, domain_padding)
-        self.ledger = EnergyLedger(self.model, reference_bonded=self.solver.damage_law_code == 2)
+        self.ledger = EnergyLedger(self.model, reference_bonded=self.solver.damage_law_code >= 2)
         if _existing_dir is not None:
             self.out = Path(_existing_dir)
         else:

@@ -14,6 +14,7 @@ from gpdwarp.kernels import damage as damage_kernels
 from gpdwarp.kernels import forces as force_kernels
 from gpdwarp.kernels import integrate as integrate_kernels
 from gpdwarp.kernels import pairs as pair_kernels
+from gpdwarp.kernels import phasefield as phase_kernels
 from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.model import Model
 from gpdwarp.state import State
@@ -40,8 +41,11 @@ VISCOSITY_BETA = 0.0
 # figures of docs/fracture.md ("The pair law"): it holds a single defect and makes one mode I
 # crack, but it still grinds the prism down after its peak, and at 20-40 m/s the cracked rock
 # keeps most of its strength to the strain cap
-DAMAGE_LAWS = ("particle", "pair")
+DAMAGE_LAWS = ("particle", "pair", "phasefield")
 DEFAULT_DAMAGE_LAW = "particle"
+# "phasefield": a regularised damage field (kernels/phasefield.py) of length PHASE_FIELD_LENGTH_RATIO dx:
+# the smallest the kernel's support (h = 1.2 dx) resolves, so that the crack band narrows with dx
+PHASE_FIELD_LENGTH_RATIO = 1.0
 
 
 def default_threads() -> int:
@@ -61,6 +65,9 @@ class GPDSolver:
         model: the reference configuration.
         damage: evaluate the 3D Hoek-Brown criterion every step (elastic-brittle damage).
         damage_law: what a failure does, one of DAMAGE_LAWS (default DEFAULT_DAMAGE_LAW).
+        crack_tracking: pair law only: near an existing crack a failure only continues it in its
+            plane, beside one it is shielded (kernels/pairs.py crack_tracking); default off, as it
+            did not localise the damage either (docs/experiments/pair_law.md).
         contact: particle-particle contact for damaged and separated particles (default: on
             with damage). It starts once the first particle has failed: the damage counter is
             read every CONTACT_CHECK_INTERVAL steps, so the step path stays free of host syncs.
@@ -78,6 +85,7 @@ class GPDSolver:
         model: Model,
         damage: bool = False,
         damage_law: str | None = None,
+        crack_tracking: bool = False,
         contact: bool | None = None,
         release_time: float | None = None,
         hourglass_alpha: float = HOURGLASS_ALPHA,
@@ -91,8 +99,9 @@ class GPDSolver:
         if damage_law not in DAMAGE_LAWS:
             raise ValueError(f"damage_law = {damage_law!r} is not accepted: one of {', '.join(DAMAGE_LAWS)}")
         self.damage_law = damage_law
-        # what the kernels branch on: 0 no damage, 1 the particle law, 2 the pair law
-        self.damage_law_code = 0 if not self.damage_enabled else (1 if damage_law == "particle" else 2)
+        self.crack_tracking = bool(crack_tracking)
+        # what the kernels branch on: 0 no damage, 1 the particle law, 2 the pair law, 3 the phase field
+        self.damage_law_code = 0 if not self.damage_enabled else 1 + DAMAGE_LAWS.index(damage_law)
         self.contact_enabled = self.damage_enabled if contact is None else bool(contact)
         if release_time is None:
             release_time = model.dx / model.material.rayleigh_wave_speed
@@ -130,6 +139,15 @@ class GPDSolver:
         self.particle_facet_normal = wp.zeros(n if pair_law else 1, dtype=wp.vec3, device=d)
         self.particle_facet_strength = wp.zeros(n if pair_law else 1, dtype=wp.vec3, device=d)
         self.particle_facet_flag = wp.zeros(n if pair_law else 1, dtype=wp.int32, device=d)
+        phase = self.damage_law_code == 3
+        # the phase field (kernels/phasefield.py): damage after this step's sweeps, the last step's,
+        # a sweep buffer, the driving force H and the onset ratio Y_0
+        self.phase_length = PHASE_FIELD_LENGTH_RATIO * model.dx
+        self.phase_damage = wp.zeros(n if phase else 1, dtype=float, device=d)
+        self.phase_damage_previous = wp.zeros(n if phase else 1, dtype=float, device=d)
+        self.phase_damage_scratch = wp.zeros(n if phase else 1, dtype=float, device=d)
+        self.phase_driving = wp.zeros(n if phase else 1, dtype=float, device=d)
+        self.phase_onset = wp.zeros(n if phase else 1, dtype=float, device=d)
         if pair_law:
             self.particle_dirty.zero_()
             model.pair_twin  # noqa: B018  (built now, not inside the first step)
@@ -151,6 +169,8 @@ class GPDSolver:
             out.update(pair_softening=self.pair_softening.numpy()[:p], pair_facet=self.pair_facet.numpy()[:p],
                        pair_break_time=self.pair_break_time.numpy()[:p],
                        particle_facet_normal=self.particle_facet_normal.numpy())
+        if self.damage_law_code == 3:
+            out["phase_damage"] = self.phase_damage.numpy()
         return out
 
     def stable_time_step(self) -> float:
@@ -177,6 +197,10 @@ class GPDSolver:
             self._ensure_correction()
             stress_kernels.launch_stress_pairs(m, self, before, state, state.time)
             pair_kernels.launch_assign_facet_pairs(m, self, state, state.time)
+        elif self.damage_law_code == 3:
+            self._ensure_correction()
+            wp.copy(self.phase_damage_previous, self.phase_damage)
+            stress_kernels.launch_stress_phase_field(m, self, before, state, state.time)
         else:
             if self.damage_enabled:
                 damage_kernels.launch_interaction_factor(m, self, state, state.time)
@@ -212,6 +236,11 @@ class GPDSolver:
             self.pair_weight, self.pair_weight_next = self.pair_weight_next, self.pair_weight
             stress_kernels.launch_stress_pairs(m, self, state_in, state_out, t_new)
             pair_kernels.launch_assign_facet_pairs(m, self, state_out, t_new)
+            return
+        if self.damage_law_code == 3:
+            self._ensure_correction()
+            phase_kernels.launch_phase_field(m, self)
+            stress_kernels.launch_stress_phase_field(m, self, state_in, state_out, t_new)
             return
         if self.damage_enabled:
             # strain energy of the particles whose correction this step re-forms, before it

@@ -4,5 +4,6 @@ Import as `gpdwarp.kernels.<topic>`.
 """
 
 KERNEL_MODULES = (
-    "sph", "neighbours", "material", "correction", "stress", "damage", "pairs", "forces", "contact", "integrate", "floor"
+    "sph", "neighbours", "material", "correction", "stress", "damage", "pairs", "phasefield", "forces", "contact",
+    "integrate", "floor",
 )

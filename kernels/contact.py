@@ -191,7 +191,7 @@ def launch_particle_contact(model, solver, state):
             model.contact_distance,
             model.support_radius,
             model.contact_stiffness,
-            int(solver.damage_law_code == 2),
+            int(solver.damage_law_code >= 2),
         ],
         outputs=[state.particle_force],
     )

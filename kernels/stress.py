@@ -19,15 +19,20 @@ from gpdwarp.kernels.launch import launch_split
 from gpdwarp.kernels.material import (
     cauchy_stress,
     green_lagrange_strain,
+    principal_values_descending,
     saint_venant_kirchhoff_stress,
 )
 from gpdwarp.kernels.pairs import (
+    continued_facet,
+    crack_tracking,
     effective_relative_displacement,
     facet_mode_and_normal,
     facet_side,
+    TENSILE_MODE_FRACTION,
     is_cut,
     pair_facet_normal,
 )
+from gpdwarp.kernels.phasefield import degradation, split_stress
 
 wp.set_module_options({"enable_backward": False})
 
@@ -381,6 +386,8 @@ def compute_stress_pairs(
     tensile_ratio: float,
     cohesion_ratio: float,
     dx: float,
+    crack_tracking_on: int,
+    facet_strength_in: wp.array[wp.vec3],
     time: float,
     # outputs
     deformation_gradient: wp.array[wp.mat33],
@@ -424,16 +431,31 @@ def compute_stress_pairs(
         sigma_c = particle_sigma_c[i]
         if failure_mode(sigma, sigma_c, hb_m, hb_s) != 0:
             # neighbours' facets as of the step's start (damage_in): the same on any thread count
-            mode, n, strength = facet_mode_and_normal(i, sigma, sigma_c, hb_m, hb_s, tensile_ratio, cohesion_ratio,
-                                                      neighbour_offsets, neighbour_indices, damage_in, facet_normal_in)
-            damage_out[i] = mode
-            damage_time_out[i] = time
-            facet_normal[i] = facet_side(i, n, dx, neighbour_offsets, neighbour_indices, reference_position, stress_in)
-            facet_strength[i] = strength
-            wp.atomic_add(damage_counter, 0, 1)
-            facet_flag[i] = 1
-            for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
-                facet_flag[neighbour_indices[k]] = 1
+            action = int(0)
+            q = int(-1)
+            if crack_tracking_on != 0:
+                action, q = crack_tracking(i, dx, neighbour_offsets, neighbour_indices, reference_position, damage_in,
+                                           facet_normal_in)
+            if action != 2:
+                mode = int(0)
+                n = wp.vec3(0.0)
+                strength = wp.vec3(0.0)
+                if action == 1:
+                    mode, n, strength = continued_facet(i, q, sigma, dx, reference_position, damage_in, facet_normal_in,
+                                                        facet_strength_in, cohesion_ratio, tensile_ratio, sigma_c)
+                else:
+                    mode, n, strength = facet_mode_and_normal(i, sigma, sigma_c, hb_m, hb_s, tensile_ratio,
+                                                              cohesion_ratio, neighbour_offsets, neighbour_indices,
+                                                              damage_in, facet_normal_in)
+                    n = facet_side(i, n, dx, neighbour_offsets, neighbour_indices, reference_position, stress_in)
+                damage_out[i] = mode
+                damage_time_out[i] = time
+                facet_normal[i] = n
+                facet_strength[i] = strength
+                wp.atomic_add(damage_counter, 0, 1)
+                facet_flag[i] = 1
+                for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+                    facet_flag[neighbour_indices[k]] = 1
 
 
 def launch_energy_before_pairs(model, solver, state_out):
@@ -491,6 +513,8 @@ def launch_stress_pairs(model, solver, state_in, state_out, time):
             model.material.tensile_strength_ratio,
             model.material.cohesion_ratio,
             model.dx,
+            int(solver.crack_tracking),
+            solver.particle_facet_strength,
             float(time),
         ],
         outputs=[
@@ -505,6 +529,137 @@ def launch_stress_pairs(model, solver, state_in, state_out, time):
             solver.particle_facet_strength,
             solver.particle_facet_flag,
             solver.particle_dirty,
+            solver.damage_counter,
+        ],
+    )
+
+
+# The phase-field damage law (kernels/phasefield.py) ----------------------------------------
+
+
+@wp.kernel
+def compute_stress_phase_field(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    damage_in: wp.array[wp.int32],
+    damage_time_in: wp.array[float],
+    damage_dissipation_in: wp.array[float],
+    phase_damage: wp.array[float],
+    phase_damage_previous: wp.array[float],
+    bulk_modulus: float,
+    shear_modulus: float,
+    hb_m: float,
+    hb_s: float,
+    tensile_ratio: float,
+    fracture_energy: float,
+    shear_fracture_energy: float,
+    length: float,
+    time: float,
+    # outputs
+    deformation_gradient: wp.array[wp.mat33],
+    stress: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    strain_energy: wp.array[float],
+    damage_out: wp.array[wp.int32],
+    damage_time_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
+    phase_driving: wp.array[float],
+    phase_onset: wp.array[float],
+    damage_counter: wp.array[wp.int32],
+):
+    """Stress with the damage of this step's phase field; the Hoek-Brown onset on the undamaged
+    stress, the driving force for the next step, and the energy the damage's growth freed."""
+    i = wp.tid() + particle_offset
+    d_in = damage_in[i]
+    damage_out[i] = d_in
+    damage_time_out[i] = damage_time_in[i]
+    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
+                            interaction, 0)
+    L = particle_correction[i]
+    grad_u = h * L
+    E = wp.mat33(green_lagrange_strain(wp.mat33d(grad_u)))
+    s_crack, s_kept, psi_I, psi_II, psi_minus = split_stress(E, bulk_modulus, shear_modulus)
+    d = phase_damage[i]
+    g = degradation(d)
+    S = g * s_crack + s_kept
+    F = wp.identity(n=3, dtype=float) + grad_u
+    deformation_gradient[i] = F
+    stress[i] = cauchy_stress(F, S)
+    pk1_corrected[i] = F * S * L
+    V = particle_volume[i]
+    psi_plus = psi_I + psi_II
+    strain_energy[i] = (g * psi_plus + psi_minus) * V
+    # what the damage's growth since the last step freed at this displacement
+    damage_dissipation_out[i] = damage_dissipation_in[i] + (degradation(phase_damage_previous[i]) - g) * psi_plus * V
+    Y = psi_I / fracture_energy + psi_II / shear_fracture_energy
+    if d_in == 0 and particle_breakable[i] != 0:
+        sigma = cauchy_stress(F, s_crack + s_kept)
+        sigma_c = particle_sigma_c[i]
+        if failure_mode(sigma, sigma_c, hb_m, hb_s) != 0:
+            t = principal_values_descending(sigma)
+            mode = int(2)
+            if t[0] >= TENSILE_MODE_FRACTION * tensile_ratio * sigma_c:
+                mode = 1
+            damage_out[i] = mode
+            damage_time_out[i] = time
+            phase_onset[i] = Y
+            wp.atomic_add(damage_counter, 0, 1)
+            d_in = mode
+    if d_in != 0:
+        phase_driving[i] = wp.max(phase_driving[i], 2.0 * length * (Y - phase_onset[i]))
+
+
+def launch_stress_phase_field(model, solver, state_in, state_out, time):
+    mat = model.material
+    launch_split(
+        compute_stress_phase_field,
+        model,
+        solver.threads,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            solver.pair_broken,
+            model.particle_volume,
+            solver.particle_correction,
+            model.particle_sigma_c,
+            model.particle_breakable,
+            state_out.particle_displacement,
+            solver.particle_interaction,
+            state_in.particle_damage,
+            state_in.particle_damage_time,
+            state_in.particle_damage_dissipation,
+            solver.phase_damage,
+            solver.phase_damage_previous,
+            mat.bulk_modulus,
+            mat.shear_modulus,
+            mat.hb_m,
+            mat.hb_s,
+            mat.tensile_strength_ratio,
+            mat.fracture_energy,
+            mat.shear_fracture_energy,
+            solver.phase_length,
+            float(time),
+        ],
+        outputs=[
+            state_out.particle_deformation_gradient,
+            state_out.particle_stress,
+            solver.particle_pk1_corrected,
+            state_out.particle_strain_energy,
+            state_out.particle_damage,
+            state_out.particle_damage_time,
+            state_out.particle_damage_dissipation,
+            solver.phase_driving,
+            solver.phase_onset,
             solver.damage_counter,
         ],
     )

@@ -756,7 +756,7 @@ def interrupted_at(out: Path, step: int, params: dict) -> None:
         run.execute()
 
 
-@pytest.mark.parametrize("law", ["particle", "pair"])
+@pytest.mark.parametrize("law", ["particle", "pair", "phasefield"])
 def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path, law):
     """Restart points before damage, between the first failure and the contact check that
     switches particle contact on (CONTACT_CHECK_INTERVAL), and after: every state array,

@@ -22,7 +22,7 @@ def run_fracture(threads: int, steps: int = 400, law: str = "particle"):
     return a.numpy(), solver
 
 
-@pytest.mark.parametrize("law", ["particle", "pair"])
+@pytest.mark.parametrize("law", ["particle", "pair", "phasefield"])
 def test_bit_identical_for_one_and_two_threads(law):
     """Every pair kernel gathers over its own particle (the pair law's softening writes each
     pair from its lower-index end only), so the split of the particle range over threads cannot
@@ -32,7 +32,8 @@ def test_bit_identical_for_one_and_two_threads(law):
     assert np.count_nonzero(one["particle_damage"]) > 0 and s1.contact_active  # damage and contact exercised
     for name in one:
         assert np.array_equal(one[name], two[name]), name
-    for name in ("pair_broken", "pair_weight", "pair_softening", "pair_facet", "particle_facet_normal"):
+    for name in ("pair_broken", "pair_weight", "pair_softening", "pair_facet", "particle_facet_normal", "phase_damage",
+                 "phase_driving"):
         assert np.array_equal(getattr(s1, name).numpy(), getattr(s2, name).numpy()), name
 
 
