@@ -72,6 +72,9 @@ TENSILE_MODE_FRACTION = 0.5
 # lattice; 0.50-0.54 and 0.38-0.49 over the normals x, xy, xyz and a 15 degree tilt, measured
 # by tests/test_pair_law.py): a pair's share of the fracture energy of its facet
 FACET_MOMENT_DENSITY = (0.53, 0.45)
+# crack tracking: a failing particle within this distance [dx] of a neighbour's facet plane
+# continues that crack (the two layers that face a plane between lattice layers lie at 0.5 dx)
+TRACKING_BAND = 0.75
 # a cut pair whose weights have both fallen below this carries no traction any more: broken
 BROKEN_WEIGHT = 0.01
 # friction coefficient of a shear crack whose cohesion is gone (Byerlee 1978: 0.6-0.85 for
@@ -134,6 +137,62 @@ def facet_score(i: int, n: wp.vec3, neighbour_offsets: wp.array[wp.int32], neigh
             c = wp.dot(n, facet_normal[q])
             s += c * c
     return s
+
+
+@wp.func
+def crack_tracking(i: int, dx: float, neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
+                   reference_position: wp.array[wp.vec3], damage: wp.array[wp.int32], facet_normal: wp.array[wp.vec3]):
+    """What a failure of particle i may do near the cracks that exist (crack tracking; Cervera
+    and Chiumenti 2006 for smeared cracks): (action, q). 0: no facet within its kernel support,
+    nucleate a crack of its own. 1: it lies next to the plane of neighbour q's facet (within
+    TRACKING_BAND dx of it): continue that crack in its plane. 2: it lies beside a crack: the
+    crack shields it, no facet. facet_normal holds signed normals (the facet's plane passes
+    FACET_OFFSET dx from its particle along it)."""
+    Xi = reference_position[i]
+    best = float(1.0e30)
+    q_best = int(-1)
+    near = int(0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        q = neighbour_indices[k]
+        if damage[q] == 0:
+            continue
+        n = facet_normal[q]
+        if wp.dot(n, n) < 0.5:
+            continue  # a cavity made by hand: no plane to continue
+        near = 1
+        rel = Xi - (reference_position[q] + FACET_OFFSET * dx * n)
+        s = wp.dot(rel, n)
+        if wp.abs(s) <= TRACKING_BAND * dx:
+            r = wp.length(rel - s * n)
+            if r < best:
+                best = r
+                q_best = q
+    if q_best >= 0:
+        return 1, q_best
+    if near != 0:
+        return 2, -1
+    return 0, -1
+
+
+@wp.func
+def continued_facet(i: int, q: int, sigma: wp.mat33, dx: float, reference_position: wp.array[wp.vec3],
+                    damage: wp.array[wp.int32], facet_normal: wp.array[wp.vec3], facet_strength: wp.array[wp.vec3],
+                    cohesion_ratio: float, tensile_ratio: float, sigma_c: float):
+    """The facet of particle i continuing the crack of neighbour q in its plane: q's mode, the
+    normal signed so that i's facet lies in q's plane, and strengths from i's traction on that
+    plane as it fails (as for a nucleated facet), q's friction coefficient."""
+    n = facet_normal[q]
+    rel = reference_position[i] - (reference_position[q] + FACET_OFFSET * dx * n)
+    if wp.dot(rel, n) > 0.0:
+        n = -n
+    traction = sigma * n
+    tn = wp.dot(traction, n)
+    tau = wp.length(traction - tn * n)
+    friction = facet_strength[q][2]
+    if damage[q] == 1:
+        return 1, n, wp.vec3(wp.max(tn, 0.01 * tensile_ratio * sigma_c), cohesion_ratio * sigma_c, friction)
+    cohesion = wp.max(tau - friction * wp.max(-tn, 0.0), 0.01 * cohesion_ratio * sigma_c)
+    return 2, n, wp.vec3(tensile_ratio * sigma_c, cohesion, friction)
 
 
 @wp.func

@@ -36,7 +36,10 @@ class UCS(Scene):
         "speed": Param(2.0, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=200.0, low_open=True),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
-        "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
+        "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str,
+                            choices=DAMAGE_LAWS),
+        "crack_tracking": Param(False, "", "pair law: failures near a crack only continue it (docs/fracture.md)",
+                                kind=bool),
         "strain_cap": Param(0.02, "-", "nominal strain at which the run stops at the latest", low=0.0, high=0.2, low_open=True),
         "stop_ratio": Param(0.3, "-", "stop once both platen stresses < stop_ratio x peak ...", low=0.0, high=1.0),
         "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),
@@ -78,7 +81,7 @@ class UCS(Scene):
         model = builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
         self.fracture = FractureProbe(model, fragment_interval=min(5.0e-6, self._peak_time_estimate / 40.0),
                                       damage_law=self.p["damage_law"])
-        return model, {"damage": True, "damage_law": self.p["damage_law"]}
+        return model, {"damage": True, "damage_law": self.p["damage_law"], "crack_tracking": self.p["crack_tracking"]}
 
     def measure(self, model, host, time):
         row = self.probe.measure(model, host, time)
