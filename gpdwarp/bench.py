@@ -130,6 +130,7 @@ class SizeBench:
         self.model = model
         fracture = GPDSolver(model, damage=True, damage_law="particle", threads=threads)
         pair = GPDSolver(model, damage=True, damage_law="pair", threads=threads)
+        phase = GPDSolver(model, damage=True, damage_law="phasefield", threads=threads)
         elastic = GPDSolver(model, damage=False, threads=threads)
         a, b = model.state(), model.state()
         pa, pb = model.state(), model.state()
@@ -143,6 +144,10 @@ class SizeBench:
         apply_bench_cracks(model, pair, pa)
         pair.update_forces(pa)
         pair.contact_active = True
+        fa, fb = model.state(), model.state()
+        apply_bench_strain(model, fa)
+        phase.update_forces(fa)
+        phase.contact_active = True
         t_new = a.time + dt
         times = {}
         times["neighbour_build"] = _timeit(
@@ -171,6 +176,7 @@ class SizeBench:
         self.goal_timings = {
             "fracture_step": lambda: fracture.step(a, b, dt),
             "pair_law_step": lambda: pair.step(pa, pb, dt),
+            "phase_field_step": lambda: phase.step(fa, fb, dt),
             "elastic_step": lambda: elastic.step(a, b, dt),
             "floor_pair_pass": lambda: launch_split(
                 floor_kernels.pair_pass_floor, model, threads, [model.neighbour_offsets, model.neighbour_indices, values],
@@ -220,6 +226,7 @@ class SizeBench:
             "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
             "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
             "pair_law_over_particle_law_step": times["pair_law_step"] / times["fracture_step"],
+            "phase_field_over_particle_law_step": times["phase_field_step"] / times["fracture_step"],
             # the twin map of the pairs lives on the model once the pair law asked for it: the particle law's
             # figure leaves it out
             "bytes_per_particle": (array_bytes(model, self.a, self.b, self.fracture, points=n)
@@ -296,7 +303,8 @@ def format_report(report: dict) -> str:
                 f"{r['fracture_step_over_two_floor_passes']:.2f} x two floor passes; elastic/fracture = "
                 f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle; pair-law step "
                 f"= {r['pair_law_over_particle_law_step']:.2f} x the particle law's "
-                f"({r['pair_law_bytes_per_particle']:.0f} bytes/particle)")
+                f"({r['pair_law_bytes_per_particle']:.0f} bytes/particle), phase-field step "
+                f"{r['phase_field_over_particle_law_step']:.2f} x")
         if "speedup_over_numpy" in r:
             text += f"; NumPy reference {r['numpy_elastic_step_seconds'] * 1e3:.0f} ms/step, speed-up {r['speedup_over_numpy']:.1f}x"
         lines.append(text)
@@ -385,8 +393,8 @@ def markdown_report(report: dict, command: str, previous: str | None = None, gpu
         "rounds interleaved over all sizes, so that the ratios compare timings of the same minutes. ns per pair "
         "divide by the neighbour pairs of the model. The fracture step (the particle law, the default) has the "
         "damage check and particle contact on (as after the first failure); the pair-law step has besides a crack "
-        "facet on 10% of the particles, whose pairs (about 30% of all) are cut and half softened; the elastic "
-        "step neither.", "",
+        "facet on 10% of the particles, whose pairs (about 30% of all) are cut and half softened; the phase-field "
+        "step its three Jacobi sweeps; the elastic step neither.", "",
         "```", format_report(report), "```", "",
         goals_table(report),
         gpu_note, "", kept])

@@ -1,0 +1,114 @@
+"""Where a damage law puts the damage of the ucs prism, at chosen times: pictures and counts.
+
+NOT part of the package. Runs ucs (omega 20, seed 1, dx 2 mm unless --set says otherwise) under
+one law past the scene's stop, and at each time prints the platen stress, the fully damaged or
+broken share and the pieces (the run's own fragment count, and the components of the particles
+that are not fully damaged over face-neighbour pairs, as for voxels), and draws two slices of
+the prism (mid-thickness and next to a face; pair law: each particle's broken fraction of its
+pairs; phase field: its damage d; particle law: failed or not).
+
+    .venv/bin/python docs/experiments/damage_snapshots.py phasefield --times 170,180,185,190,225 \\
+        --out docs/images/damage-laws/phasefield-2ms.png
+    .venv/bin/python docs/experiments/damage_snapshots.py pair --times 128,133,138,145 \\
+        --out docs/images/damage-laws/pair-2ms.png
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+
+def face_pieces(model, intact: np.ndarray) -> list[float]:
+    """Mass shares, largest first, of the components of `intact` particles over face-neighbour pairs."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    off = model.neighbour_offsets.numpy()
+    owner = np.repeat(np.arange(model.particle_count), np.diff(off))
+    idx = model.neighbour_indices.numpy()[: model.pair_count]
+    X = model.reference_positions_host
+    face = np.linalg.norm(X[owner] - X[idx], axis=1) < 1.05 * model.dx
+    keep = face & intact[owner] & intact[idx]
+    graph = coo_matrix((np.ones(int(keep.sum())), (owner[keep], idx[keep])), shape=(model.particle_count,) * 2)
+    labels = connected_components(graph, directed=False)[1]
+    sizes = np.sort(np.bincount(labels[intact]))[::-1] if intact.any() else np.zeros(1)
+    return [float(s) / model.particle_count for s in sizes if s >= 10]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("law", choices=["particle", "pair", "phasefield"])
+    ap.add_argument("--times", default="170,180,185,190,225", help="times [us], comma-separated")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="ucs parameter")
+    ap.add_argument("--out", type=Path, default=None, help="PNG of the slices")
+    args = ap.parse_args()
+    import warp as wp
+
+    wp.config.quiet = True
+    from gpdwarp.runner import Run
+    from gpdwarp.scenarios.ucs import UCS
+
+    params = dict(a.split("=", 1) for a in args.set)
+    run = Run(UCS({"damage_law": args.law, **params}), None, quiet=True)
+    model, solver = run.model, run.solver
+    solver.update_forces(run.state)
+    times = [float(t) * 1e-6 for t in args.times.split(",")]
+    X = model.reference_positions_host * 1e3
+    layer_z = np.round(X[:, 2] / (model.dx * 1e3) - 0.5).astype(int)
+    slices = (layer_z.max() // 2, 1)
+    top = model.plane_index("top")
+    shots = []
+    for t in times:
+        while run.state.time < t:
+            solver.step(run.state, run.state_next, run.dt)
+            run.state, run.state_next = run.state_next, run.state
+        host = run.host()
+        stress = float(host["plane_force"][:, top].sum()) / run.scene.probe.area
+        pieces = run.scene.fracture.fragments(host)
+        if args.law == "phasefield":
+            value = host["phase_damage"]
+            intact = value < 0.95
+            share = f"fully damaged (d >= 0.95) {100 * np.mean(~intact):.1f}%, d >= 0.5 {100 * np.mean(value >= 0.5):.1f}%"
+        elif args.law == "pair":
+            from gpdwarp.recorders import particle_pair_damage
+
+            value = particle_pair_damage(model, host)[0]
+            intact = value < 1.0
+            q = host["pair_softening"]
+            share = f"broken pairs {100 * np.mean(q >= 1.0):.1f}%, facets {100 * np.mean(host['particle_damage'] != 0):.1f}%"
+        else:
+            value = (host["particle_damage"] != 0).astype(float)
+            intact = value == 0
+            share = f"failed {100 * np.mean(~intact):.1f}%"
+        shares = face_pieces(model, intact)
+        print(f"t {t * 1e6:6.1f} us: stress {stress / 1e6:6.1f} MPa, {share}; fragments {pieces['count']}; "
+              f"face-connected pieces of >= 10 particles: {len(shares)} {np.round(shares[:4], 3).tolist()}")
+        shots.append((t, stress, value.copy()))
+    if args.out:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(2, len(shots), figsize=(2.6 * len(shots), 6.4), squeeze=False)
+        for c, (t, stress, value) in enumerate(shots):
+            for r, z in enumerate(slices):
+                sel = layer_z == z
+                ax[r, c].scatter(X[sel, 0], X[sel, 1], c=value[sel], s=9, marker="s", cmap="inferno_r", vmin=0, vmax=1)
+                ax[r, c].set_aspect("equal")
+                ax[r, c].set_xticks([])
+                ax[r, c].set_yticks([])
+                ax[r, c].set_title(f"{t * 1e6:.0f} us, {stress / 1e6:.0f} MPa" if r == 0 else f"z layer {z}", fontsize=8)
+        label = {"phasefield": "damage d", "pair": "broken fraction of pairs", "particle": "failed"}[args.law]
+        fig.suptitle(f"ucs, {args.law} law: {label} (dark = 1); top row mid-thickness, bottom row next to a face",
+                     fontsize=9)
+        plt.tight_layout()
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        plt.savefig(args.out, dpi=80)
+
+
+if __name__ == "__main__":
+    main()
