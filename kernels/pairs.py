@@ -40,6 +40,10 @@ users, docs/experiments/README.md what its variants measured):
    part keeps its full weight: closed cracks carry compression, from zero gap and with the
    rock's own stiffness, and no more.
 
+5. **Crack tracking** (an option, `crack_tracking`): a failure within TRACKING_BAND dx of a
+   neighbour's facet plane continues that crack in its plane (`continued_facet`), one beside a
+   crack is shielded by it and gets no facet (`crack_tracking`).
+
 A tensile facet's tangential weight stays 1 until the crack opens, so a crack parallel to the
 load takes none of the axial load its pairs carry across it (a weight on the whole pair makes a
 failed particle a soft inclusion that over-loads its neighbours). The deformation gradient and

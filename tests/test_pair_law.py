@@ -132,9 +132,8 @@ def test_single_defect_arrests_under_the_pair_law_and_cascades_under_the_particl
     """The known answer for a pore in compression (Sammis and Ashby 1986): short cracks from its
     poles that arrest. Loaded to 50% of the homogeneous prism's strength (92 MPa of 185):
 
-    - pair law: the damage stays within 5 dx of the pore (measured: 2 facets, at 1.0 dx, and no
-      pair broken but the pore's own 112, at 92.7 MPa; it stays arrested to 150 MPa, 28 facets
-      within 2.8 dx, and runs away between 150 and 175 MPa);
+    - pair law: the damage stays within 5 dx of the pore (measured: 3 facets within 1.0 dx at
+      92.7 MPa; it stays arrested to 150 MPa, 19 facets within 2.8 dx, docs/experiments/damage_laws.md);
     - particle law: a traction-free cavity puts 0.52 sigma of hoop tension at its poles (Goodier),
       above the 6.9 MPa tensile strength from 13 MPa of load: the failure runs away (measured:
       more than 500 particles failed at 41.5 MPa, up to 13.7 dx away). Asserted: more than 500
