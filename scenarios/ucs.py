@@ -16,15 +16,18 @@ from gpdwarp.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
 
 SIZE = PAPER_PRISM
-# The platen's speed ramp (docs/fracture.md, "Loading"): a quarter of the expected time to the
-# peak (a nominal strain of about 0.4%: 0.27-0.42% in the paper's Table 3 and in docs/studies),
-# at most the prism's lateral transit time 2 W / c_0 = 29 us (which keeps the slow cases'
-# lateral ringing small) and at least one bar-wave transit of its height H / c_0 = 17 us: a
-# shorter ramp is an impact, a compression wave of rho c v (195 MPa at 20 m/s) that crushes the
-# loaded end before the rest is loaded. With it the rate is reached before the peak up to about
-# 30 m/s, at 40 m/s about at it (the strain_rate_at_peak column says where).
+# The platen's speed ramp (docs/fracture.md, "Loading"): as long as it can be while the platen
+# still reaches its speed before the expected peak (a nominal strain of about 0.4%: 0.27-0.42%
+# in the paper's Table 3 and in docs/studies). During a ramp of T the platen travels v T / 2, so
+# that is T = 2 x the expected time to the peak at the nominal speed. At most 30 us, about the
+# prism's lateral transit time 2 W / c_0 = 29 us: shorter ramps ring the prism laterally and fail
+# it early in spurious tension (17 us at 8 m/s: peak 75.8 instead of 139.5 MPa). At least one
+# bar-wave transit of its height H / c_0 = 17 us: a shorter ramp is an impact, a compression wave
+# of rho c v (195 MPa at 20 m/s) that crushes the loaded end before the rest is loaded. So up to
+# 12.5 m/s the ramp is 30 us, at 20 m/s 24 us, at 30 and 40 m/s 17 us (the strain_rate_at_peak
+# column of the studies says where the peak came).
 EXPECTED_PEAK_STRAIN = 0.004
-RAMP_FRACTION_OF_PEAK_TIME = 0.25
+RAMP_OVER_PEAK_TIME = 2.0
 MAX_RAMP_TIME = 30.0e-6
 
 
@@ -44,7 +47,7 @@ class UCS(Scene):
         "strain_cap": Param(0.02, "-", "nominal strain at which the run stops at the latest", low=0.0, high=0.2, low_open=True),
         "stop_ratio": Param(0.3, "-", "stop once both platen stresses < stop_ratio x peak ...", low=0.0, high=1.0),
         "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),
-        "ramp_time": Param(None, "s", "platen speed ramp from rest; none = 1/4 of the expected time to the peak, "
+        "ramp_time": Param(None, "s", "platen speed ramp from rest; none = twice the expected time to the peak, "
                            "within 17-30 us (docs/fracture.md)", low=0.0, high=1.0e-2, optional=True),
     }
 
@@ -57,7 +60,7 @@ class UCS(Scene):
         if self.p["ramp_time"] is not None:
             return self.p["ramp_time"]
         transit = SIZE[1] / Material().bar_wave_speed
-        return min(MAX_RAMP_TIME, max(transit, RAMP_FRACTION_OF_PEAK_TIME * self._peak_time_estimate))
+        return min(MAX_RAMP_TIME, max(transit, RAMP_OVER_PEAK_TIME * self._peak_time_estimate))
 
     @property
     def duration(self):

@@ -81,8 +81,9 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
         assert key in summary, key
     # the platen speed at the peak, from the scene's ramp law, against the platen's recorded travel:
     # a central difference of a displacement that is quadratic (ramp) or linear in time is exact
-    # up to the records' float rounding, hence 1%; at 20 m/s and dx = 5 mm the peak comes just
-    # before the end of the 17 us ramp (scenarios/ucs.py)
+    # up to the records' float rounding, hence 1%; at 20 m/s the ramp is 24 us (scenarios/ucs.py),
+    # short enough that the platen has its speed when the specimen peaks: the DIF is measured at
+    # the nominal rate
     import csv
 
     rows = list(csv.DictReader(open(out / "history.csv")))
@@ -92,7 +93,8 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
     measured = abs(d[k + 1] - d[k - 1]) / (t[k + 1] - t[k - 1])
     assert summary["platen_speed_at_peak"] == pytest.approx(measured, rel=0.01)
     assert summary["strain_rate_at_peak"] == pytest.approx(summary["platen_speed_at_peak"] / 0.06)
-    assert summary["strain_rate_at_peak"] < summary["strain_rate"]
+    assert summary["strain_rate_at_peak"] == pytest.approx(summary["strain_rate"], rel=1e-9)
+    assert summary["peak_time"] > summary["ramp_time"]
     import meshio
 
     frames = sorted((out / "frames").glob("*.vtu"))
