@@ -7,7 +7,8 @@ NOT part of the package. Runs, each in a fresh process (two at a time, one threa
 - the phase field at 2 m/s with omega 5 and with l = 2 dx;
 - the pair law and the phase field at 2 m/s at dx 3 and 1.5 mm (the resolution trend);
 - gpdwarp.verification.single_defect under the pair law to 92, 110, 130 and 150 MPa;
-- gpdwarp.verification.notched_bar under the pair law and the phase field (500 us).
+- gpdwarp.verification.notched_bar under the pair law and the phase field (500 us);
+- nscb at dx 1.5 mm under the three laws.
 Material constants are changed by giving the scene a modified Material (gpdwarp.uniaxial builds the
 prism with Material() unless told otherwise), the friction through kernels/pairs.py RESIDUAL_FRICTION
 (read at every launch), the phase-field length through gpdwarp/solver.py PHASE_FIELD_LENGTH_RATIO.
@@ -97,6 +98,33 @@ def bar_case(law: str) -> dict:
             "budget": model.material.fracture_energy * ligament}
 
 
+def nscb_case(law: str, dx: float = 1.5e-3) -> dict:
+    os.environ["GPDWARP_THREADS"] = "1"
+    import numpy as np
+    import warp as wp
+
+    wp.config.quiet = True
+    from gpdwarp.recorders import particle_pair_damage
+    from gpdwarp.runner import Run
+    from gpdwarp.scenarios.nscb import NSCB
+
+    run = Run(NSCB({"dx": dx, "damage_law": law}), None, quiet=True)
+    s = run.execute()
+    host = run.host()
+    X = run.model.reference_positions_host
+    if law == "phasefield":
+        crack = host["phase_damage"] >= 0.95
+    elif law == "pair":
+        crack = particle_pair_damage(run.model, host)[0] >= 0.5
+    else:
+        crack = host["particle_damage"] != 0
+    volume = run.model.particle_count * run.model.dx**3
+    return {"label": "nscb", "law": law, "dx": dx, "initiation": s["crack_initiation_time"], "split": s["split_time"],
+            "shares": [v / volume for v in s["fragment_volumes"]], "peak_speed": s["peak_crack_speed"],
+            "mean_speed": s["mean_crack_speed"],
+            "band": float(np.percentile(np.abs(X[crack, 0]), 90)) if crack.any() else None}
+
+
 def cases(quick: bool):
     base = {"omega": 20.0, "seed": 1}
     out = []
@@ -124,6 +152,7 @@ def cases(quick: bool):
         out += [(ucs_case, (f"{law}, dx {dx * 1e3:g} mm", {**p, "dx": dx})) for dx in (3.0e-3, 1.5e-3)]
     out += [(defect_case, (s,)) for s in (92.0e6, 110.0e6, 130.0e6, 150.0e6)]
     out += [(bar_case, ("pair",)), (bar_case, ("phasefield",))]
+    out += [(nscb_case, (law,)) for law in ("particle", "pair", "phasefield")]
     return out
 
 
@@ -171,6 +200,19 @@ def report(results: list[dict], command: str) -> str:
         lines += [f"| {r['law']} | {r['broken']} | {100 * r['across']:.0f}% | {r['pieces']} "
                   f"({', '.join(f'{100 * s:.1f}%' for s in r['shares'])}) | {r['dissipated'] * 1e3:.2f} | "
                   f"{r['budget'] * 1e3:.2f} |" for r in bars]
+        lines.append("")
+    nscb = [r for r in results if r["label"] == "nscb"]
+    if nscb:
+        lines += ["## NSCB (dx 1.5 mm, omega 20, seed 1, head at 2.25 m/s; paper: initiation at about 45 us, peak crack "
+                  "speed 750 m/s, two halves by 200 us)", "",
+                  "| law | initiation (us) | split (us) | pieces (share of the disc) | peak / mean crack speed (m/s) | "
+                  "90% of the crack within (mm of the notch axis) |", "|---|---|---|---|---|---|"]
+        for r in nscb:
+            split = "-" if r["split"] is None else f"{r['split'] * 1e6:.0f}"
+            mean = "-" if r["mean_speed"] is None else f"{r['mean_speed']:.0f}"
+            band = "-" if r["band"] is None else f"{r['band'] * 1e3:.1f}"
+            lines.append(f"| {r['law']} | {r['initiation'] * 1e6:.1f} | {split} | "
+                         f"{', '.join(f'{100 * v:.1f}%' for v in r['shares'])} | {r['peak_speed']:.0f} / {mean} | {band} |")
         lines.append("")
     return "\n".join(lines)
 
