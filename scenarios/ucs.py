@@ -24,8 +24,9 @@ SIZE = PAPER_PRISM
 # it early in spurious tension (17 us at 8 m/s: peak 75.8 instead of 139.5 MPa). At least one
 # bar-wave transit of its height H / c_0 = 17 us: a shorter ramp is an impact, a compression wave
 # of rho c v (195 MPa at 20 m/s) that crushes the loaded end before the rest is loaded. So up to
-# 12.5 m/s the ramp is 30 us, at 20 m/s 24 us, at 30 and 40 m/s 17 us (the strain_rate_at_peak
-# column of the studies says where the peak came).
+# 12.5 m/s the ramp is 30 us, at 20 m/s 24 us, at 30 and 40 m/s 17 us; up to 10 m/s the peak
+# comes after it, at 20-40 m/s (where the loaded end fails below 0.4%) still before its end (the
+# strain_rate_at_peak column of the studies says at which rate).
 EXPECTED_PEAK_STRAIN = 0.004
 RAMP_OVER_PEAK_TIME = 2.0
 MAX_RAMP_TIME = 30.0e-6
