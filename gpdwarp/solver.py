@@ -35,12 +35,13 @@ HOURGLASS_ALPHA = 0.1
 VISCOSITY_ALPHA = 0.2
 VISCOSITY_BETA = 0.0
 
-# damage laws (docs/fracture.md): "particle", the paper's section 2.2 read literally (a failed
-# particle is released and traction free, kernels/damage.py); "pair", per-pair cohesive crack
-# facets (kernels/pairs.py). The particle law stays the default until the pair law meets the
-# figures of docs/fracture.md ("The pair law"): it holds a single defect and makes one mode I
-# crack, but it still grinds the prism down after its peak, and at 20-40 m/s the cracked rock
-# keeps most of its strength to the strain cap
+# damage laws (docs/fracture.md, "Damage laws"): "particle", the paper's section 2.2 read
+# literally (a failed particle is released and traction free, kernels/damage.py); "pair",
+# per-pair cohesive crack facets (kernels/pairs.py); "phasefield", a regularised damage field
+# (kernels/phasefield.py). The particle law stays the default until another law meets the
+# figures of docs/fracture.md: the pair law holds a single defect and makes one mode I crack,
+# the phase field localises the prism's failure into bands, but neither splits the prism into
+# blocks, and the pair law's cracked rock keeps most of its strength at 20-40 m/s
 DAMAGE_LAWS = ("particle", "pair", "phasefield")
 DEFAULT_DAMAGE_LAW = "particle"
 # "phasefield": a regularised damage field (kernels/phasefield.py) of length PHASE_FIELD_LENGTH_RATIO dx:
@@ -67,7 +68,7 @@ class GPDSolver:
         damage_law: what a failure does, one of DAMAGE_LAWS (default DEFAULT_DAMAGE_LAW).
         crack_tracking: pair law only: near an existing crack a failure only continues it in its
             plane, beside one it is shielded (kernels/pairs.py crack_tracking); default off, as it
-            did not localise the damage either (docs/experiments/pair_law.md).
+            did not localise the damage either (docs/experiments/damage_laws.md).
         contact: particle-particle contact for damaged and separated particles (default: on
             with damage). It starts once the first particle has failed: the damage counter is
             read every CONTACT_CHECK_INTERVAL steps, so the step path stays free of host syncs.
@@ -152,6 +153,7 @@ class GPDSolver:
             self.particle_dirty.zero_()
             model.pair_twin  # noqa: B018  (built now, not inside the first step)
         self.contact_active = False
+        self._correction_formed = False
         if self.contact_enabled:
             self.particle_position = wp.zeros(n, dtype=wp.vec3, device=d)
             # a grid of about one cell per particle: a fixed 128^3 grid costs ~1 ms per rebuild
@@ -215,8 +217,9 @@ class GPDSolver:
         state.force_valid = True
 
     def _ensure_correction(self) -> None:
-        """The pair law keeps the intact configuration's correction matrices: formed once."""
-        if not getattr(self, "_correction_formed", False):
+        """The pair law and the phase field keep the intact configuration's correction matrices:
+        formed once (and again after reset_caches)."""
+        if not self._correction_formed:
             self.particle_dirty.fill_(1)
             correction_kernels.launch_correction(self.model, self)  # clears the flags
             self._correction_formed = True
