@@ -54,8 +54,10 @@ def test_strain_rate_raises_strength(runs):
 
 @pytest.mark.xfail(strict=True, reason=(
     "known model limitation, docs/fracture.md 'Pulverisation': with the paper's traction-free damaged "
-    "particles the failed region grows like a cavity until every breakable particle has failed, at 0.4 "
-    "and at 20 m/s alike, so no intact fragment of 1% of the specimen survives at either speed"))
+    "particles (the default law) the failed region grows like a cavity until every breakable particle has "
+    "failed, at 0.4 and at 20 m/s alike, so no intact fragment of 1% of the specimen survives at either "
+    "speed; the pair and phase-field laws leave one piece at both (docs/fracture.md, 'Where the new laws "
+    "fall short')"))
 def test_strain_rate_raises_fragmentation(runs):
     assert mean(runs["fast"], "fragments") > mean(runs["slow"], "fragments")
 
