@@ -13,7 +13,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from gpdwarp.geometry import lattice_notch, notch_slit, semicircular_disc
+from gpdwarp.geometry import Placement, lattice_notch, notch_slit, semicircular_disc
 from gpdwarp.material import Material
 from gpdwarp.measure import energies, plane_reaction
 from gpdwarp.model import Cylinder, ModelBuilder, Plane
@@ -69,18 +69,21 @@ def rigid_contact_zone(positions: np.ndarray, bodies, depth: float) -> np.ndarra
 
 
 class BendProbe:
-    """Head and support forces [N] along the load axis, head travel [m] and the energy terms [J]."""
+    """Head and support forces [N] along the load axis, head travel [m] and the energy terms [J].
 
-    def __init__(self, head, supports):
+    load_axis: the axis (0, 1, 2) the head moves along (the native y of a placed specimen)."""
+
+    def __init__(self, head, supports, load_axis: int = 1):
         self.head = head
         self.supports = list(supports)
+        self.load_axis = int(load_axis)
 
     def force(self, model, host: dict, body) -> float:
         """Force [N] that `body` exerts on the specimen, along the direction it loads it (head: down, pins: up)."""
         if isinstance(body, Plane):
             return plane_reaction(model, host, body.name)
         k = model.cylinder_index(body.name)
-        fy = float(np.sum(host["cylinder_force"][:, k, 1], dtype=np.float64))
+        fy = float(np.sum(host["cylinder_force"][:, k, self.load_axis], dtype=np.float64))
         return -fy if body is self.head else fy
 
     def measure(self, model, host: dict, time: float) -> dict:
@@ -99,33 +102,41 @@ class BendProbe:
 def notched_semicircular_bend(dx: float, diameter: float, thickness: float, notch_length: float, notch_width: float,
                               span: float, speed: float, ramp_time: float, support_radius: float,
                               head_radius: float | None = None, friction: float = 0.0,
-                              material: Material | None = None) -> SimpleNamespace:
+                              material: Material | None = None, placement: Placement | None = None) -> SimpleNamespace:
     """NSCB specimen (geometry.semicircular_disc) on two pins, the head on the curved edge opposite the notch.
 
     The notch mid-plane is a Slit: pairs across it do not interact even where the notch gap is
     narrower than the kernel support. `friction` applies to the pins and to a pin head; the flat
     head is free-slip. Returns builder (finalize it with strengths), positions,
     head, supports, probe (BendProbe), notch_tip (x, y, z) [m], notch (lattice length, width) [m],
-    top (y of the loaded edge [m]) and ligament (top minus notch length [m]).
+    top (native y of the loaded edge [m]), ligament (top minus notch length [m]), plane_axes (the
+    axes of the native x-y plane) and the placement. `placement` (geometry.Placement) moves and
+    turns the whole set-up after it is built in the native frame above; positions, bodies and
+    notch_tip are then in the placed frame.
     """
-    builder = ModelBuilder(material or Material(), dx)
-    positions = semicircular_disc(diameter, thickness, dx, notch_length, notch_width)
-    builder.add_particles(positions)
+    placement = placement or Placement()
+    builder = ModelBuilder(material or Material(), dx, origin=(0.0, 0.0, 0.0))
+    native = semicircular_disc(diameter, thickness, dx, notch_length, notch_width)
+    builder.add_particles(native)
     builder.add_slit(notch_slit(notch_length, notch_width, dx))
-    supports = add_supports(builder, span, support_radius, positions, friction)
-    top = float(positions[:, 1].max()) + 0.5 * dx
+    supports = add_supports(builder, span, support_radius, native, friction)
+    top = float(native[:, 1].max()) + 0.5 * dx
     head = add_loading_head(builder, top, speed, ramp_time, head_radius, friction if head_radius else 0.0)
+    # the P-wave's path from the head's contact point to the farther pin's, in the native frame
+    reach = max(float(np.linalg.norm(np.array([0.0, top]) - np.array([s.point[0], s.point[1] + s.radius])))
+                for s in supports)
+    builder.place(placement)
     a, w = lattice_notch(notch_length, notch_width, dx)
-    return SimpleNamespace(builder=builder, positions=positions, head=head, supports=supports,
-                           probe=BendProbe(head, supports), notch_tip=(0.0, a, 0.5 * thickness), notch=(a, w),
-                           top=top, ligament=top - a)
+    return SimpleNamespace(builder=builder, positions=builder.positions, head=head, supports=supports,
+                           probe=BendProbe(head, supports, placement.axis(1)),
+                           notch_tip=placement.point((0.0, a, 0.5 * thickness)), notch=(a, w),
+                           top=top, ligament=top - a, wave_path=reach, placement=placement,
+                           plane_axes=(placement.axis(0), placement.axis(1)))
 
 
 def first_wave_arrival(setup: SimpleNamespace, p_wave_speed: float) -> float:
     """Time [s] for the P-wave from the head's contact point to reach the farther pin's contact point."""
-    head = np.array([0.0, setup.top])
-    reach = max(float(np.linalg.norm(head - np.array([s.point[0], s.point[1] + s.radius]))) for s in setup.supports)
-    return reach / p_wave_speed
+    return setup.wave_path / p_wave_speed
 
 
 def force_balance(history: list[dict], start: float, end: float) -> dict:

@@ -7,6 +7,73 @@ from dataclasses import dataclass
 import numpy as np
 
 
+AXIS_NAMES = "xyz"
+
+
+def axis_index(axis) -> int:
+    """0, 1, 2 for 'x', 'y', 'z' (or for 0, 1, 2)."""
+    if isinstance(axis, str) and axis in AXIS_NAMES and len(axis) == 1:
+        return AXIS_NAMES.index(axis)
+    if isinstance(axis, (int, np.integer)) and 0 <= int(axis) <= 2:
+        return int(axis)
+    raise ValueError(f"axis {axis!r}: accepted are 'x', 'y', 'z' or 0, 1, 2")
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where a part or scene sits in the user's coordinates: its native frame turned so that
+    native axis k lies along axis (k + shift) % 3, then moved by `origin` [m].
+
+    The turn is a cyclic permutation of the axes (a proper rotation by 0 or +-120 degrees about
+    (1, 1, 1)): it maps the lattice onto itself without rounding and a box onto a box, and it
+    keeps the particles in their native order, so a placed specimen has the same particles with
+    the same Weibull draws in the same places. The model keeps `origin` in float64 and gives its
+    kernels float32 offsets from it (gpdwarp/model.py), so a placed scene computes on the same
+    numbers as at its origin.
+    """
+
+    origin: tuple = (0.0, 0.0, 0.0)
+    shift: int = 0
+
+    def __post_init__(self):
+        origin = tuple(float(c) for c in self.origin)
+        if len(origin) != 3 or not all(np.isfinite(origin)):
+            raise ValueError(f"placement origin {self.origin!r}: accepted are three finite coordinates [m]")
+        object.__setattr__(self, "origin", origin)
+        object.__setattr__(self, "shift", int(self.shift) % 3)
+
+    @classmethod
+    def onto(cls, native_axis, axis, origin=(0.0, 0.0, 0.0)) -> "Placement":
+        """The placement that turns a part's `native_axis` (its loading axis) onto `axis`."""
+        return cls(origin, (axis_index(axis) - axis_index(native_axis)) % 3)
+
+    def axis(self, native_axis) -> int:
+        """The axis that native axis `native_axis` lies along after the turn."""
+        return (axis_index(native_axis) + self.shift) % 3
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """R with world = origin + R native."""
+        return np.roll(np.eye(3), self.shift, axis=0)
+
+    def vector(self, v) -> tuple:
+        return tuple(float(c) for c in np.roll(np.asarray(v, np.float64), self.shift, axis=-1))
+
+    def point(self, p) -> tuple:
+        return tuple(float(c) for c in np.asarray(self.origin) + np.roll(np.asarray(p, np.float64), self.shift))
+
+    def points(self, X: np.ndarray) -> np.ndarray:
+        return np.asarray(self.origin) + np.roll(np.asarray(X, np.float64), self.shift, axis=-1)
+
+    def native_points(self, X: np.ndarray) -> np.ndarray:
+        """The inverse of `points`."""
+        return np.roll(np.asarray(X, np.float64) - np.asarray(self.origin), -self.shift, axis=-1)
+
+    @property
+    def is_identity(self) -> bool:
+        return self.shift == 0 and not any(self.origin)
+
+
 def lattice_counts(size, dx: float) -> np.ndarray:
     """Particles along each axis of a box of `size` [m]: round(size / dx), at least 1."""
     counts = np.rint(np.asarray(size, float) / dx).astype(int)
@@ -123,6 +190,11 @@ class Slit:
     lo: tuple = (-np.inf, -np.inf, -np.inf)
     hi: tuple = (np.inf, np.inf, np.inf)
 
+    def placed(self, placement: "Placement") -> "Slit":
+        """The slit moved and turned with `placement` (a box stays a box under an axis permutation)."""
+        return Slit(placement.point(self.point), placement.vector(self.normal),
+                    _box_corner(placement, self.lo), _box_corner(placement, self.hi))
+
     def severs(self, Xi: np.ndarray, Xj: np.ndarray) -> np.ndarray:
         """Boolean per pair, Xi and Xj of shape [pairs, 3]."""
         p, n = np.asarray(self.point, float), np.asarray(self.normal, float)
@@ -133,6 +205,13 @@ class Slit:
         c = Xi + s[:, None] * (Xj - Xi)
         inside = np.all((c >= np.asarray(self.lo, float)) & (c <= np.asarray(self.hi, float)), axis=1)
         return crossing & inside
+
+
+def _box_corner(placement: Placement, corner) -> tuple:
+    """A box corner with infinite components, placed: infinities stay infinite, finite ones move."""
+    c = np.roll(np.asarray(corner, np.float64), placement.shift)
+    o = np.asarray(placement.origin)
+    return tuple(float(v) if np.isinf(v) else float(v + oo) for v, oo in zip(c, o))
 
 
 def notch_slit(notch_length: float, notch_width: float, dx: float) -> Slit:

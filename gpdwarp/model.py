@@ -95,9 +95,12 @@ def pair_twins(offsets: np.ndarray, indices: np.ndarray) -> np.ndarray:
 class ModelBuilder:
     """Collects particles (on a lattice of spacing dx) and rigid planes, then finalises a Model."""
 
-    def __init__(self, material: Material, dx: float):
+    def __init__(self, material: Material, dx: float, origin=None):
         self.material = material
         self.dx = float(dx)
+        # the model origin [m] (Model: kernels see float32 offsets from it); None: the low corner
+        # of the particles' cells, set by `place` to the placement's origin
+        self.origin = None if origin is None else tuple(float(c) for c in origin)
         self._positions: list[np.ndarray] = []
         self.planes: list[Plane] = []
         self.cylinders: list[Cylinder] = []
@@ -128,6 +131,26 @@ class ModelBuilder:
     def particle_count(self) -> int:
         return sum(len(p) for p in self._positions)
 
+    @property
+    def positions(self) -> np.ndarray:
+        """All reference positions added so far [m], float64, shape [n, 3]."""
+        return np.concatenate(self._positions) if self._positions else np.zeros((0, 3))
+
+    def place(self, placement) -> None:
+        """Move and turn everything built so far (particles, planes, cylinders, slits) by a
+        geometry.Placement, built in the part's native frame; the model origin becomes the
+        placement's origin, so the kernels compute on the native offsets."""
+        self._positions = [placement.points(p) for p in self._positions]
+        for body in self.planes:
+            body.point, body.normal = placement.point(body.point), placement.vector(body.normal)
+            body.velocity = placement.vector(body.velocity)
+        for body in self.cylinders:
+            body.point, body.axis = placement.point(body.point), placement.vector(body.axis)
+            body.velocity = placement.vector(body.velocity)
+        self.slits = [slit.placed(placement) for slit in self.slits]
+        native = np.zeros(3) if self.origin is None else np.asarray(self.origin)
+        self.origin = placement.point(native)
+
     def finalize(self, device=None, sigma_c: np.ndarray | None = None, breakable: np.ndarray | None = None) -> "Model":
         """Build the Model on `device`.
 
@@ -135,19 +158,29 @@ class ModelBuilder:
             sigma_c: per-particle strength [Pa]; default the uniform material.sigma_c.
             breakable: per-particle bool, False for particles that never fail (default: all can fail).
         """
-        positions = np.concatenate(self._positions) if self._positions else np.zeros((0, 3))
+        positions = self.positions
         if len(positions) == 0:
             raise ValueError("the model has no particles")
         return Model(self.material, self.dx, positions, self.planes, device, sigma_c, breakable,
-                     cylinders=self.cylinders, slits=self.slits)
+                     cylinders=self.cylinders, slits=self.slits, origin=self.origin)
 
 
 class Model:
     """Reference configuration: positions, volumes, masses, smoothing length, neighbour lists,
     per-particle strength and rigid planes, all on `device`.
 
+    Coordinates: the host keeps the user's coordinates in float64 (reference_positions_host,
+    the Plane and Cylinder objects) and the model `origin`; every device array of points holds
+    float32 offsets from that origin (X - origin), so the rounding of a kernel's coordinates is
+    that of the scene's own size, wherever the scene sits. Outputs (VTK, summaries) are in the
+    user's coordinates.
+
     Attributes:
-        particle_reference_position: X [m], shape [particle_count], vec3.
+        origin: the model origin [m], float64 (3,): the builder's, else the low corner of the
+            particles' cells.
+        reference_positions_host: X [m], float64 [n, 3], the user's coordinates;
+            reference_offsets_host: X - origin as the kernels see it, float32.
+        particle_reference_position: X - origin [m], shape [particle_count], vec3.
         particle_volume: V = dx^3 [m^3]; particle_mass: rho V [kg].
         particle_sigma_c: intact-particle uniaxial compressive strength [Pa].
         particle_breakable: 1 where the damage law applies, 0 for particles that never fail.
@@ -155,18 +188,25 @@ class Model:
         pair_gradient: V_j grad_i W(X_i - X_j) [1/m] per pair, vec3.
     """
 
-    def __init__(self, material, dx, positions, planes, device, sigma_c, breakable=None, cylinders=(), slits=()):
+    def __init__(self, material, dx, positions, planes, device, sigma_c, breakable=None, cylinders=(), slits=(),
+                 origin=None):
         self.device = wp.get_device(device)
         self.material = material
         self.dx = float(dx)
         self.smoothing_length = SMOOTHING_LENGTH_RATIO * self.dx
         self.support_radius = SUPPORT_FACTOR * self.smoothing_length
-        # contact radius, a hair under dx/2: float32 rounding of the reference positions
-        # (8 ulp of the largest coordinate) must not make planes touching a face push at t = 0
-        extent = float(np.abs(positions).max()) if len(positions) else 0.0
+        positions = np.asarray(positions, np.float64)
+        if origin is None:
+            origin = positions.min(axis=0) - 0.5 * self.dx if len(positions) else np.zeros(3)
+        self.origin = np.asarray(origin, np.float64).reshape(3)
+        self.reference_positions_host = positions
+        self.reference_offsets_host = (positions - self.origin).astype(np.float32)
+        # contact radius, a hair under dx/2: float32 rounding of the offsets (8 ulp of the largest
+        # one, which is the scene's size about its origin, not where it sits) must not make
+        # planes touching a face push at t = 0
+        extent = float(np.abs(self.reference_offsets_host).max()) if len(positions) else 0.0
         self.particle_radius = 0.5 * self.dx - 8.0 * float(np.finfo(np.float32).eps) * extent
         self.particle_count = n = len(positions)
-        self.reference_positions_host = positions.astype(np.float32)
         volume = np.full(n, self.dx**3, dtype=np.float32)
         if sigma_c is None:
             sigma_c = np.full(n, material.sigma_c)
@@ -175,7 +215,7 @@ class Model:
             raise ValueError(f"sigma_c has shape {sigma_c.shape}, expected ({n},)")
         self.sigma_c_host = sigma_c
         d = self.device
-        self.particle_reference_position = wp.array(self.reference_positions_host, dtype=wp.vec3, device=d)
+        self.particle_reference_position = wp.array(self.reference_offsets_host, dtype=wp.vec3, device=d)
         self.particle_volume = wp.array(volume, dtype=float, device=d)
         self.particle_mass_host = (volume * material.density).astype(np.float64)
         self.particle_mass = wp.array(volume * material.density, dtype=float, device=d)
@@ -199,7 +239,7 @@ class Model:
         self.planes = list(planes)
         self.plane_count = len(self.planes)
         rows = self.planes or [Plane("none", (0, 0, 0), (0, 0, 1))]
-        self.plane_point = wp.array(np.array([p.point for p in rows], np.float32), dtype=wp.vec3, device=d)
+        self.plane_point = wp.array(self.offsets([p.point for p in rows]), dtype=wp.vec3, device=d)
         self.plane_normal = wp.array(np.array([p.normal for p in rows], np.float32), dtype=wp.vec3, device=d)
         self.plane_velocity = wp.array(np.array([p.velocity for p in rows], np.float32), dtype=wp.vec3, device=d)
         self.plane_ramp_time = wp.array(np.array([p.ramp_time for p in rows], np.float32), dtype=float, device=d)
@@ -210,13 +250,17 @@ class Model:
         self.cylinders = list(cylinders)
         self.cylinder_count = len(self.cylinders)
         rows = self.cylinders or [Cylinder("none", (0, 0, 0), (0, 0, 1), 0.0)]
-        self.cylinder_point = wp.array(np.array([c.point for c in rows], np.float32), dtype=wp.vec3, device=d)
+        self.cylinder_point = wp.array(self.offsets([c.point for c in rows]), dtype=wp.vec3, device=d)
         self.cylinder_axis = wp.array(np.array([c.axis for c in rows], np.float32), dtype=wp.vec3, device=d)
         self.cylinder_radius = wp.array(np.array([c.radius for c in rows], np.float32), dtype=float, device=d)
         self.cylinder_velocity = wp.array(np.array([c.velocity for c in rows], np.float32), dtype=wp.vec3, device=d)
         self.cylinder_ramp_time = wp.array(np.array([c.ramp_time for c in rows], np.float32), dtype=float, device=d)
         self.cylinder_friction = wp.array(np.array([c.friction for c in rows], np.float32), dtype=float, device=d)
         self.cylinder_stiffness = PLANE_PENALTY_FACTOR * material.youngs_modulus * self.dx
+
+    def offsets(self, points) -> np.ndarray:
+        """Points [m] in the user's coordinates as the kernels see them: float32 offsets from the origin."""
+        return (np.asarray(points, np.float64).reshape(-1, 3) - self.origin).astype(np.float32)
 
     @property
     def pair_twin(self) -> wp.array:

@@ -17,7 +17,7 @@ class NumpyElasticStep:
         self.j = model.neighbour_indices.numpy()[: off[-1]].astype(np.int64)
         self.i = np.repeat(np.arange(model.particle_count), np.diff(off))
         self.g = model.pair_gradient.numpy()[: off[-1]].astype(np.float64)  # V_j grad_i W_ij
-        self.X = model.reference_positions_host.astype(np.float64)
+        self.X = model.reference_offsets_host.astype(np.float64)  # the kernels' coordinates
         self.V = float(model.dx**3)
         self.n = model.particle_count
         mat = model.material

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from gpdwarp.geometry import AXIS_NAMES, Placement
 from gpdwarp.params import Param, ParameterError, resolve
+
+# a scene can sit anywhere within this distance of the coordinate origin [m]
+PLACEMENT_REACH = 1.0e4
 
 SCENES: dict[str, type["Scene"]] = {}
 
@@ -22,6 +26,25 @@ def get_scene(name: str) -> type["Scene"]:
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise ParameterError(f"unknown scene '{name}'{hint} (known: {', '.join(sorted(SCENES))})")
     return SCENES[name]
+
+
+def placement_params(native_axis: str | None = None) -> dict[str, Param]:
+    """Parameters that place a scene: its origin, and the axis its load acts along if it has one
+    (`native_axis`, the scene's own; the scene is turned by a cyclic permutation of the axes)."""
+    params = {f"origin_{c}": Param(0.0, "m", f"{c} of the scene's origin (where its native (0, 0, 0) sits)",
+                                   low=-PLACEMENT_REACH, high=PLACEMENT_REACH) for c in AXIS_NAMES}
+    if native_axis is not None:
+        params["load_axis"] = Param(native_axis, "", "the axis the load acts along", kind=str,
+                                    choices=tuple(AXIS_NAMES))
+    return params
+
+
+def placement_of(p: dict, native_axis: str | None = None) -> Placement:
+    """The geometry.Placement of a scene's resolved parameters `p` (see placement_params)."""
+    origin = tuple(p[f"origin_{c}"] for c in AXIS_NAMES)
+    if native_axis is None:
+        return Placement(origin)
+    return Placement.onto(native_axis, p["load_axis"], origin)
 
 
 class Scene:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.geometry import cuboid, face_layer, lattice_counts
+from gpdwarp.geometry import Placement, cuboid, face_layer, lattice_counts
 from gpdwarp.material import Material
 from gpdwarp.measure import energies, layer_mean_displacement, plane_reaction
 from gpdwarp.model import ModelBuilder, Plane
@@ -27,21 +27,25 @@ def check_spacing(dx: float, size=PAPER_PRISM) -> None:
 
 
 def prism_between_platens(size, dx: float, speed: float, ramp_time: float = 0.0, axis: int = 1,
-                          material: Material | None = None):
-    """A prism of `size` [m] with its corner at the origin, loaded along `axis` by platens.
+                          material: Material | None = None, placement: Placement | None = None):
+    """A prism of `size` [m] with its corner at the origin, loaded along `axis` by platens, then
+    moved and turned by `placement` (geometry.Placement; default none).
 
-    Returns (builder, positions, probe); add particle strengths to the builder's finalize,
-    and `platen_layers(positions, axis, dx)` as its `breakable=~...` for a fracture scene.
+    Returns (builder, positions, probe), positions and probe in the placed frame (the probe's
+    `axis` is the placed loading axis); add particle strengths to the builder's finalize, and
+    `platen_layers(positions, probe.axis, dx)` as its `breakable=~...` for a fracture scene.
     """
-    builder = ModelBuilder(material or Material(), dx)
+    placement = placement or Placement()
+    builder = ModelBuilder(material or Material(), dx, origin=(0.0, 0.0, 0.0))
     # the lattice tiles round(size / dx) cells per axis: platens, area and height follow it, so a
     # spacing that does not divide the nominal size gives a slightly different, consistent specimen
     size = tuple(float(c) * dx for c in lattice_counts(size, dx))
-    positions = cuboid(size, dx)
-    builder.add_particles(positions)
+    builder.add_particles(cuboid(size, dx))
     _, top = add_platens(builder, (0.0, 0.0, 0.0), tuple(size), axis, speed, ramp_time)
+    builder.place(placement)
+    positions = builder.positions
     lateral = [size[a] for a in range(3) if a != axis]
-    probe = UniaxialProbe(positions, axis, dx, top, lateral[0] * lateral[1], size[axis])
+    probe = UniaxialProbe(positions, placement.axis(axis), dx, top, lateral[0] * lateral[1], size[axis])
     return builder, positions, probe
 
 

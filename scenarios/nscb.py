@@ -11,9 +11,9 @@ material, Weibull strength. The paper gives no thickness: 20 mm is 0.4 D (ISRM p
 from gpdwarp.bend import first_wave_arrival, notched_semicircular_bend, rigid_contact_zone, summarize_bend
 from gpdwarp.crack import CrackTracker, summarize_crack
 from gpdwarp.fracture import FractureProbe
-from gpdwarp.heterogeneity import weibull_strength
+from gpdwarp.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
 from gpdwarp.params import Param
-from gpdwarp.scene import Scene, register
+from gpdwarp.scene import Scene, placement_of, placement_params, register
 from gpdwarp.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 
 DIAMETER, NOTCH_LENGTH, SPAN = 0.050, 0.005, 0.0333  # [m]
@@ -31,6 +31,8 @@ class NSCB(Scene):
         "ramp_time": Param(20.0e-6, "s", "head speed ramp from rest (docs/nscb.md: shorter ramps shatter the disc)", low=0.0, high=1e-3),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
+        "strength_scaling": Param("none", "", "Weibull scale per particle: none (the paper's) or volume "
+                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
         "support_radius": Param(2.5e-3, "m", "radius of the two support pins", low=0.5e-3, high=0.02),
         "head_radius": Param(None, "m", "loading-head pin radius; none = flat bar end", low=0.5e-3, high=0.1, optional=True),
@@ -39,6 +41,7 @@ class NSCB(Scene):
         "time_cap": Param(300.0e-6, "s", "simulated time at which the run stops at the latest", low=0.0, high=1e-2, low_open=True),
         "settle_time": Param(0.0, "s", "run on for this long after the split", low=0.0, high=1e-3),
         "speed_window": Param(5.0e-6, "s", "crack-speed difference window W (gpdwarp/crack.py)", low=1e-7, high=1e-4),
+        **placement_params("y"),
     }
     record_interval = 0.5e-6
     frame_interval = 5.0e-6
@@ -52,11 +55,13 @@ class NSCB(Scene):
         width = p["notch_width"] if p["notch_width"] is not None else max(1.0e-3, p["dx"])
         self.nscb = s = notched_semicircular_bend(p["dx"], DIAMETER, p["thickness"], NOTCH_LENGTH, width, SPAN,
                                                   p["speed"], p["ramp_time"], p["support_radius"], p["head_radius"],
-                                                  p["friction"])
-        sigma_c = weibull_strength(s.builder.particle_count, p["omega"], s.builder.material.sigma_c, p["seed"])
+                                                  p["friction"], placement=placement_of(p, "y"))
+        self.weibull_scale = weibull_scale(s.builder.material.sigma_c, p["omega"], p["strength_scaling"], p["dx"] ** 3,
+                                           s.builder.material.weibull_reference_volume)
+        sigma_c = weibull_strength(s.builder.particle_count, p["omega"], self.weibull_scale, p["seed"])
         breakable = ~rigid_contact_zone(s.positions, s.supports, p["protect_depth"])
         model = s.builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
-        self.crack = CrackTracker(model, s.notch_tip, speed_window=p["speed_window"])
+        self.crack = CrackTracker(model, s.notch_tip, plane_axes=s.plane_axes, speed_window=p["speed_window"])
         # damage fractions every record; fragments every record too (measure), to time the split
         self.fracture = FractureProbe(model, fragment_interval=float("inf"), damage_law=p["damage_law"])
         return model, {"damage": True, "damage_law": p["damage_law"]}
@@ -83,7 +88,8 @@ class NSCB(Scene):
                 "fragments": final["count"], "fragment_volumes": final["volumes"],
                 "split_time": split[0] if split else None,
                 "damaged_fraction": history[-1]["damaged_fraction"], "notch_length_lattice": self.nscb.notch[0],
-                "notch_width_lattice": self.nscb.notch[1], "seed": self.p["seed"]}
+                "notch_width_lattice": self.nscb.notch[1], "seed": self.p["seed"],
+                "weibull_scale": self.weibull_scale}
 
     def fragment_ids(self, model, host):
         return self._fragments(host)["labels"]

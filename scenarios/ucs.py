@@ -8,10 +8,10 @@ What a failure does is `damage_law`'s: particle (the default), pair or phasefiel
 """
 
 from gpdwarp.fracture import FractureProbe, summarize_fracture
-from gpdwarp.heterogeneity import weibull_strength
+from gpdwarp.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
 from gpdwarp.material import Material
 from gpdwarp.params import Param
-from gpdwarp.scene import Scene, register
+from gpdwarp.scene import Scene, placement_of, placement_params, register
 from gpdwarp.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
 
@@ -41,6 +41,8 @@ class UCS(Scene):
         "speed": Param(2.0, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=200.0, low_open=True),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
+        "strength_scaling": Param("none", "", "Weibull scale per particle: none (the paper's) or volume "
+                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str,
                             choices=DAMAGE_LAWS),
         "crack_tracking": Param(False, "", "pair law: failures near a crack only continue it (docs/fracture.md)",
@@ -50,6 +52,7 @@ class UCS(Scene):
         "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),
         "ramp_time": Param(None, "s", "platen speed ramp from rest; none = twice the expected time to the peak, "
                            "within 17-30 us (docs/fracture.md)", low=0.0, high=1.0e-2, optional=True),
+        **placement_params("y"),
     }
 
     def check(self):
@@ -80,8 +83,11 @@ class UCS(Scene):
         return self._peak_time_estimate / 8.0
 
     def build(self, device):
-        builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.ramp_time)
-        sigma_c = weibull_strength(builder.particle_count, self.p["omega"], builder.material.sigma_c, self.p["seed"])
+        builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.ramp_time,
+                                                               placement=placement_of(self.p, "y"))
+        self.weibull_scale = weibull_scale(builder.material.sigma_c, self.p["omega"], self.p["strength_scaling"],
+                                           self.p["dx"] ** 3, builder.material.weibull_reference_volume)
+        sigma_c = weibull_strength(builder.particle_count, self.p["omega"], self.weibull_scale, self.p["seed"])
         breakable = ~platen_layers(positions, self.probe.axis, self.p["dx"])
         model = builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
         self.fracture = FractureProbe(model, fragment_interval=min(5.0e-6, self._peak_time_estimate / 40.0),
@@ -116,6 +122,7 @@ class UCS(Scene):
             out["platen_speed_at_peak"] = speed
             out["strain_rate_at_peak"] = speed / SIZE[1]
         out["seed"] = self.p["seed"]
+        out["weibull_scale"] = self.weibull_scale
         out["ramp_time"] = ramp
         return out
 

@@ -6,7 +6,7 @@ platen travel (youngs_modulus_nominal) also carries the platen and end-zone comp
 """
 
 from gpdwarp.params import Param
-from gpdwarp.scene import Scene, register
+from gpdwarp.scene import Scene, placement_of, placement_params, register
 from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, fit_elastic_constants, prism_between_platens, spacing_param
 
 SIZE = PAPER_PRISM
@@ -21,6 +21,7 @@ class UCSElastic(Scene):
         "speed": Param(0.06, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=100.0, low_open=True),
         "strain_end": Param(4.0e-4, "-", "nominal strain at which the run stops", low=0.0, high=5.0e-3, low_open=True),
         "ramp_time": Param(100.0e-6, "s", "platen speed ramp from rest", low=0.0, high=1.0e-2),
+        **placement_params("y"),
     }
 
     def check(self):
@@ -35,7 +36,8 @@ class UCSElastic(Scene):
         return self.duration / 10.0
 
     def build(self, device):
-        builder, _, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.p["ramp_time"])
+        builder, _, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.p["ramp_time"],
+                                                 placement=placement_of(self.p, "y"))
         return builder.finalize(device), {"damage": False}
 
     def measure(self, model, host, time):
