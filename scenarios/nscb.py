@@ -31,8 +31,9 @@ class NSCB(Scene):
         "ramp_time": Param(20.0e-6, "s", "head speed ramp from rest (docs/nscb.md: shorter ramps shatter the disc)", low=0.0, high=1e-3),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
-        "strength_scaling": Param("none", "", "Weibull scale per particle: none (the paper's) or volume "
-                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS),
+        "strength_scaling": Param(None, "", "Weibull scale per particle: none (the paper's) or volume "
+                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS,
+                                  optional=True),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
         "support_radius": Param(2.5e-3, "m", "radius of the two support pins", low=0.5e-3, high=0.02),
         "head_radius": Param(None, "m", "loading-head pin radius; none = flat bar end", low=0.5e-3, high=0.1, optional=True),
@@ -56,7 +57,7 @@ class NSCB(Scene):
         self.nscb = s = notched_semicircular_bend(p["dx"], DIAMETER, p["thickness"], NOTCH_LENGTH, width, SPAN,
                                                   p["speed"], p["ramp_time"], p["support_radius"], p["head_radius"],
                                                   p["friction"], placement=placement_of(p, "y"))
-        self.weibull_scale = weibull_scale(s.builder.material.sigma_c, p["omega"], p["strength_scaling"], p["dx"] ** 3,
+        self.weibull_scale = weibull_scale(s.builder.material.sigma_c, p["omega"], p["strength_scaling"] or "none", p["dx"] ** 3,
                                            s.builder.material.weibull_reference_volume)
         sigma_c = weibull_strength(s.builder.particle_count, p["omega"], self.weibull_scale, p["seed"])
         breakable = ~rigid_contact_zone(s.positions, s.supports, p["protect_depth"])

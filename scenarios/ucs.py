@@ -41,8 +41,9 @@ class UCS(Scene):
         "speed": Param(2.0, "m/s", "platen speed (strain rate = speed / 0.06 m)", low=0.0, high=200.0, low_open=True),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
-        "strength_scaling": Param("none", "", "Weibull scale per particle: none (the paper's) or volume "
-                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS),
+        "strength_scaling": Param(None, "", "Weibull scale per particle: none (the paper's) or volume "
+                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS,
+                                  optional=True),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str,
                             choices=DAMAGE_LAWS),
         "crack_tracking": Param(False, "", "pair law: failures near a crack only continue it (docs/fracture.md)",
@@ -85,7 +86,7 @@ class UCS(Scene):
     def build(self, device):
         builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.ramp_time,
                                                                placement=placement_of(self.p, "y"))
-        self.weibull_scale = weibull_scale(builder.material.sigma_c, self.p["omega"], self.p["strength_scaling"],
+        self.weibull_scale = weibull_scale(builder.material.sigma_c, self.p["omega"], self.p["strength_scaling"] or "none",
                                            self.p["dx"] ** 3, builder.material.weibull_reference_volume)
         sigma_c = weibull_strength(builder.particle_count, self.p["omega"], self.weibull_scale, self.p["seed"])
         breakable = ~platen_layers(positions, self.probe.axis, self.p["dx"])

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gpdwarp.heterogeneity import weibull_mean, weibull_strength, weibull_variance
+from gpdwarp.heterogeneity import weibull_mean, weibull_scale, weibull_strength, weibull_variance
 from gpdwarp.kernels.material import hoek_brown_3d_index  # noqa: F401  (the function under test lives there)
 from helpers import block, reference_positions, set_displacement
 
@@ -30,6 +30,35 @@ def test_weibull_is_reproducible_from_seed():
     a = weibull_strength(1000, 10.0, 200e6, seed=7)
     np.testing.assert_array_equal(a, weibull_strength(1000, 10.0, 200e6, seed=7))
     assert not np.array_equal(a, weibull_strength(1000, 10.0, 200e6, seed=8))
+
+
+@pytest.mark.parametrize("omega", [5.0, 20.0])
+def test_volume_scaled_weibull_gives_a_volume_the_same_strength_at_every_spacing(omega):
+    """Weakest link (strength_scaling = volume): the weakest particle of a 4 mm cube has the same
+    distribution whether the cube holds 1 particle (dx 4 mm), 8 (dx 2 mm) or 64 (dx 1 mm), namely
+    the Weibull law of scale sigma_0 (V_0 / V_cube)^(1 / omega). Two-sample KS tests between the
+    spacings at 0.1% (20,000 cubes each: critical D = 1.95 sqrt(2 / 20000) = 0.0195) and a one-sample
+    test against the analytic law; with the paper's per-particle draw (scaling none) the 64-particle
+    cube's weakest is 64^(-1/omega) weaker (omega 20: 0.81), which the same test rejects."""
+    cubes, side, v0, s0 = 20000, 4.0e-3, 1.2e-3**3, 200e6
+    weakest = {}
+    for k, per_side in enumerate((1, 2, 4)):
+        dx, n = side / per_side, per_side**3
+        scale = weibull_scale(s0, omega, "volume", dx**3, v0)
+        assert scale == pytest.approx(s0 * (v0 / dx**3) ** (1.0 / omega), rel=1e-14)
+        weakest[n] = weibull_strength(cubes * n, omega, scale, seed=100 + k).reshape(cubes, n).min(axis=1)
+    cube_scale = s0 * (v0 / side**3) ** (1.0 / omega)
+    for n in (1, 8, 64):
+        assert stats.kstest(weakest[n] / cube_scale, stats.weibull_min(omega).cdf).pvalue > 0.001, n
+        assert stats.ks_2samp(weakest[1], weakest[n]).statistic < 0.0195, n
+    # the paper's draw: every particle from s0, so the 64-particle cube is weaker
+    unscaled = weibull_strength(cubes * 64, omega, weibull_scale(s0, omega, "none", 1e-9, v0), seed=200)
+    unscaled = unscaled.reshape(cubes, 64).min(axis=1)
+    assert stats.ks_2samp(weakest[1] * (s0 / weibull_scale(s0, omega, "volume", side**3, v0)), unscaled).statistic > 0.1
+    # at the reference volume the scaled draw is the paper's
+    assert weibull_scale(s0, omega, "volume", v0, v0) == s0
+    with pytest.raises(ValueError, match="strength scaling 'area'"):
+        weibull_scale(s0, omega, "area", v0, v0)
 
 
 def damaged_block(device, damaged_mask_fn, dx=2.0e-3, size=(0.026, 0.026, 0.026)):
