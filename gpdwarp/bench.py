@@ -108,10 +108,19 @@ def apply_bench_cracks(model, solver, state) -> None:
     solver.pair_softening.numpy()[: model.pair_count][cut] = 0.5
 
 
-def apply_bench_strain(model, state) -> np.ndarray:
-    """Give `state` the benchmark's uniform strain (u = BENCH_STRAIN * X); returns X [m], float64."""
+# the placed copy of each size (timed beside it: placement must cost nothing per step)
+BENCH_PLACEMENT = {"origin_x": 5.0, "origin_y": -3.0, "origin_z": 7.0, "load_axis": "z"}
+
+
+def apply_bench_strain(model, state, placement=None) -> np.ndarray:
+    """Give `state` the benchmark's uniform strain (u = BENCH_STRAIN * X in the scene's native
+    frame, turned with its `placement`); returns X [m], float64."""
     X = model.reference_positions_host.astype(np.float64)
-    state.particle_displacement.assign((X * np.array(BENCH_STRAIN)).astype(np.float32))
+    if placement is None:
+        u = X * np.array(BENCH_STRAIN)
+    else:
+        u = placement.points(placement.native_points(X) * np.array(BENCH_STRAIN)) - np.asarray(placement.origin)
+    state.particle_displacement.assign(u.astype(np.float32))
     return X
 
 
@@ -148,6 +157,16 @@ class SizeBench:
         apply_bench_strain(model, fa)
         phase.update_forces(fa)
         phase.contact_active = True
+        # the same scene placed elsewhere and turned (BENCH_PLACEMENT), timed in the same rounds
+        from gpdwarp.scene import placement_of
+
+        placed_scene = UCS({"dx": dx, **BENCH_PLACEMENT})
+        placed_model, _ = placed_scene.build(device)
+        placed = GPDSolver(placed_model, damage=True, damage_law="particle", threads=threads)
+        qa, qb = placed_model.state(), placed_model.state()
+        apply_bench_strain(placed_model, qa, placement_of(placed_scene.p, "y"))
+        placed.update_forces(qa)
+        placed.contact_active = True
         t_new = a.time + dt
         times = {}
         times["neighbour_build"] = _timeit(
@@ -175,6 +194,7 @@ class SizeBench:
         out = wp.zeros_like(values)
         self.goal_timings = {
             "fracture_step": lambda: fracture.step(a, b, dt),
+            "placed_fracture_step": lambda: placed.step(qa, qb, dt),
             "pair_law_step": lambda: pair.step(pa, pb, dt),
             "phase_field_step": lambda: phase.step(fa, fb, dt),
             "elastic_step": lambda: elastic.step(a, b, dt),
@@ -227,6 +247,7 @@ class SizeBench:
             "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
             "pair_law_over_particle_law_step": times["pair_law_step"] / times["fracture_step"],
             "phase_field_over_particle_law_step": times["phase_field_step"] / times["fracture_step"],
+            "placed_over_origin_step": times["placed_fracture_step"] / times["fracture_step"],
             # the twin map of the pairs lives on the model once the pair law asked for it: the particle law's
             # figure leaves it out
             "bytes_per_particle": (array_bytes(model, self.a, self.b, self.fracture, points=n)
@@ -304,7 +325,8 @@ def format_report(report: dict) -> str:
                 f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle; pair-law step "
                 f"= {r['pair_law_over_particle_law_step']:.2f} x the particle law's "
                 f"({r['pair_law_bytes_per_particle']:.0f} bytes/particle), phase-field step "
-                f"{r['phase_field_over_particle_law_step']:.2f} x")
+                f"{r['phase_field_over_particle_law_step']:.2f} x; placed at (5, -3, 7) m and turned onto z "
+                f"{r['placed_over_origin_step']:.2f} x at the origin")
         if "speedup_over_numpy" in r:
             text += f"; NumPy reference {r['numpy_elastic_step_seconds'] * 1e3:.0f} ms/step, speed-up {r['speedup_over_numpy']:.1f}x"
         lines.append(text)
