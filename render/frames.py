@@ -121,10 +121,46 @@ def list_frames(run_dir: Path) -> list[FrameInfo]:
     return frames
 
 
-def read_frame(path: Path):
-    """One frame as a pyvista UnstructuredGrid (points = current positions, point data as recorded)."""
+# a placed scene (docs/method.md, "Placement and coordinates") is drawn in its native frame, so
+# that its views, cuts and axial stress are those of the same scene at its origin
+VECTOR_FIELDS = ("displacement", "velocity", "facet_normal", "normal")
+TENSOR_FIELDS = ("stress",)
+NATIVE_LOAD_AXIS = 1
+
+
+def run_placement(run_dir: Path) -> tuple[np.ndarray, int] | None:
+    """(origin [m], axis shift) of a run whose scene was placed (config.json origin_* / load_axis), else None."""
+    try:
+        params = json.loads((Path(run_dir) / "config.json").read_text()).get("params", {})
+    except (OSError, ValueError):
+        return None
+    origin = np.array([float(params.get(f"origin_{c}", 0.0) or 0.0) for c in "xyz"])
+    axis = params.get("load_axis", "y")
+    shift = ("xyz".index(axis) - NATIVE_LOAD_AXIS) % 3 if axis in ("x", "y", "z") else 0
+    return None if shift == 0 and not origin.any() else (origin, shift)
+
+
+def to_native_frame(mesh, origin: np.ndarray, shift: int):
+    """The mesh moved and turned back by a placement (the inverse of gpdwarp.geometry.Placement.points)."""
+    mesh.points = np.roll(np.asarray(mesh.points, np.float64) - origin, -shift, axis=1)
+    for name in VECTOR_FIELDS:
+        if name in mesh.point_data:
+            mesh.point_data[name] = np.roll(np.asarray(mesh.point_data[name]), -shift, axis=1)
+    for name in TENSOR_FIELDS:
+        if name in mesh.point_data:
+            t = np.asarray(mesh.point_data[name]).reshape(-1, 3, 3)
+            mesh.point_data[name] = np.roll(np.roll(t, -shift, axis=1), -shift, axis=2).reshape(-1, 9)
+    return mesh
+
+
+def read_frame(path: Path, native: bool = True):
+    """One frame as a pyvista UnstructuredGrid (points = current positions, point data as recorded).
+
+    native: a frame of a placed scene comes back in the scene's native frame (to_native_frame)."""
     pv = _pyvista()
-    return pv.read(str(path))
+    mesh = pv.read(str(path))
+    placement = run_placement(Path(path).parent.parent) if native else None
+    return mesh if placement is None else to_native_frame(mesh, *placement)
 
 
 def crack_path(frame) -> Path | None:

@@ -46,6 +46,33 @@ def pair_run(tmp_path_factory):
 # ---------------------------------------------------------------------------------- (a) frames on disk
 
 
+def test_a_placed_run_is_drawn_in_its_native_frame(tiny_run, tmp_path):
+    """ucs-elastic moved to (5, 0, -2) m and turned onto x writes its frames in the user's
+    coordinates; read back for rendering they are the unplaced run's frames, so every view, cut
+    and axial stress is the same. Tolerances: 1e-3 (displacement) and 1e-2 (stress) of their
+    largest values. The turn rounds in another summation order (tests/test_placement.py), and
+    the platen contact, switching on and off at a radius a hair under dx/2, amplifies rounding in
+    this short dynamic run: measured 2.7e-4 and 2.4e-3 for the turn, 2.0e-4 and 1.9e-3 for the
+    same run with its platen speed changed by 2^-20."""
+    from gpdwarp.runner import Run
+    from gpdwarp.scene import get_scene
+
+    out = tmp_path / "placed"
+    params = {"dx": 0.005, "strain_end": 1.0e-4, "origin_x": 5.0, "origin_z": -2.0, "load_axis": "x"}
+    Run(get_scene("ucs-elastic")(params), out, device="cpu", quiet=True).execute()
+    placed, plain = F.list_frames(out), F.list_frames(tiny_run)
+    assert len(placed) == len(plain)
+    raw = F.read_frame(placed[-1].path, native=False)
+    assert raw.points[:, 0].min() > 4.99 and raw.points[:, 2].max() < -1.9  # written where the user put it
+    a, b = F.read_frame(placed[-1].path), F.read_frame(plain[-1].path)
+    u_max = np.abs(np.asarray(b.point_data["displacement"])).max()
+    np.testing.assert_allclose(a.points, b.points, rtol=0, atol=1e-3 * u_max)
+    for name, tol in (("displacement", 1e-3), ("stress", 1e-2)):
+        x, y = np.asarray(a.point_data[name]), np.asarray(b.point_data[name])
+        np.testing.assert_allclose(x, y, rtol=0, atol=tol * np.abs(y).max())
+    assert np.abs(F.axial_stress_mpa(a)).max() > 1.0  # the load is along the native y again
+
+
 def test_frames_read_back_with_meshio_and_pyvista(tiny_run):
     import meshio
     import pyvista
