@@ -10,8 +10,8 @@ from pathlib import Path
 
 import warp as wp
 
-from gpdwarp.params import ParameterError, load_params_file, parse_assignments, run_option
-from gpdwarp.pool import PoolInterrupted
+from gpdwarp.core.params import ParameterError, load_params_file, parse_assignments, run_option
+from gpdwarp.studies.pool import PoolInterrupted
 
 wp.config.quiet = True  # Warp's start-up banner and module-load lines are not for users
 wp.config.log_level = getattr(wp, "LOG_WARNING", 30)  # warp >= 1.12 has no config.quiet: the banner is an info log
@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--device", default="cpu")
     st.add_argument("--seeds", type=int, default=None, metavar="N",
                     help="ensemble: every case with N derived seeds, mean and 95%% intervals (default runs/ensemble-*)")
-    from gpdwarp.sweep import add_sweep_command
+    from gpdwarp.studies.sweep import add_sweep_command
 
     add_sweep_command(sub)
     bn = sub.add_parser("bench", help="kernel micro-benchmarks of the step on the UCS specimen")
@@ -91,7 +91,7 @@ def _device(name: str):
 
 def scene_from_args(args):
     """The scene that `--params FILE` and `--set` describe; ParameterError if any of it is not accepted."""
-    from gpdwarp.scene import get_scene
+    from gpdwarp.scenarios import get_scene
 
     if not args.scene:
         raise ParameterError("a scene name is needed (see `gpdwarp list`), or --resume RUN_DIR")
@@ -107,7 +107,7 @@ def scene_from_args(args):
 def cmd_run(args) -> int:
     from datetime import datetime
 
-    from gpdwarp.runner import Run, RunInterrupted, SimulationError
+    from gpdwarp.run.runner import Run, RunInterrupted, SimulationError
 
     if args.resume is not None:
         given = [f"--{k.replace('_', '-')}" for k in ("set", "params", "out", "dt", "frame_every", "force")
@@ -219,7 +219,7 @@ def _wait_follower(follower) -> int:
 
 def cmd_validate(args) -> int:
     """Every check `run` makes before it writes anything, and nothing else: exit 0 if all pass."""
-    from gpdwarp.runner import Run, check_run_dir
+    from gpdwarp.run.runner import Run, check_run_dir
 
     scene = scene_from_args(args)
     device = _device(args.device)
@@ -238,7 +238,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_study(args) -> int:
-    from gpdwarp.study import run_study
+    from gpdwarp.studies.study import run_study
 
     if args.workers < 1:
         raise ParameterError(f"--workers = {args.workers} is not accepted: a positive integer is")
@@ -248,7 +248,7 @@ def cmd_study(args) -> int:
     ensemble = Path("runs") / f"ensemble-{args.name.removeprefix('ucs-')}"
     out = args.out or (ensemble if args.seeds else Path("runs") / f"study-{args.name}")
     if args.name == "convergence":
-        from gpdwarp.convergence import run_convergence
+        from gpdwarp.studies.convergence import run_convergence
 
         run_convergence(out, device=args.device)
         print((out / "speed-vs-error.md").read_text())
@@ -258,7 +258,7 @@ def cmd_study(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from gpdwarp.sweep import cmd_sweep as run
+    from gpdwarp.studies.sweep import cmd_sweep as run
 
     if args.device != "cpu" and not (args.scheduler or args.scheduler_file):
         _device(args.device)
@@ -268,7 +268,7 @@ def cmd_sweep(args) -> int:
 def cmd_bench(args) -> int:
     import json
 
-    from gpdwarp.bench import format_report, run_bench
+    from gpdwarp.studies.bench import format_report, run_bench
 
     device = _device(args.device)
     if args.threads is not None and args.threads < 1:
@@ -278,11 +278,11 @@ def cmd_bench(args) -> int:
     if args.json:
         args.json.write_text(json.dumps(report, indent=2))
     if args.markdown:
-        from gpdwarp.bench import markdown_report
+        from gpdwarp.studies.bench import markdown_report
 
         previous = args.markdown.read_text() if args.markdown.exists() else None
         command = "gpdwarp bench" + (f" --device {args.device}" if args.device != "cpu" else "") + f" --markdown {args.markdown}"
-        from gpdwarp.bench import GPU_REPORT
+        from gpdwarp.studies.bench import GPU_REPORT
 
         gpu_report = (args.markdown.parent / GPU_REPORT).exists()
         args.markdown.write_text(markdown_report(report, command, previous, gpu_report_exists=gpu_report))
@@ -291,7 +291,7 @@ def cmd_bench(args) -> int:
 
 def cmd_list(args) -> int:
     import gpdwarp.scenarios  # noqa: F401
-    from gpdwarp.scene import SCENES
+    from gpdwarp.scenarios import SCENES
 
     for name, cls in sorted(SCENES.items()):
         print(f"{name}: {cls.description}")

@@ -214,7 +214,7 @@ def compute_stress(
     if damage_enabled != 0 and energy_before_reform[i] >= 0.0:
         # the strain energy the re-formed correction adds at fixed displacement and interaction
         # factor (that of the step's start, as in energy_before_reform): numerical, no force did
-        # work for it; the ledger books it (gpdwarp/measure.py)
+        # work for it; the ledger books it (gpdwarp/core/energy.py)
         reform_energy_out[i] = reform + interaction_in[i] * psi_V - energy_before_reform[i]
 
 

@@ -141,7 +141,7 @@ def run_placement(run_dir: Path) -> tuple[np.ndarray, int] | None:
 
 
 def to_native_frame(mesh, origin: np.ndarray, shift: int):
-    """The mesh moved and turned back by a placement (the inverse of gpdwarp.geometry.Placement.points)."""
+    """The mesh moved and turned back by a placement (the inverse of gpdwarp.core.geometry.Placement.points)."""
     mesh.points = np.roll(np.asarray(mesh.points, np.float64) - origin, -shift, axis=1)
     for name in VECTOR_FIELDS:
         if name in mesh.point_data:

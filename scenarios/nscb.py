@@ -5,16 +5,16 @@ Disc of 50 mm diameter, a 5 mm straight notch from the middle of its flat edge, 
 curved edge opposite the notch at 2.25 m/s after a linear speed ramp over ramp_time. Table 1
 material, Weibull strength. The paper gives no thickness: 20 mm is 0.4 D (ISRM practice
 0.4-0.5 D) and the paper's UCS prism thickness. Runs until the specimen has split (fragments
->= 2, gpdwarp.fragments) plus settle_time, or time_cap.
+>= 2, gpdwarp.parts.fragments) plus settle_time, or time_cap.
 """
 
-from gpdwarp.bend import first_wave_arrival, notched_semicircular_bend, rigid_contact_zone, summarize_bend
-from gpdwarp.crack import CrackTracker, summarize_crack
-from gpdwarp.fracture import FractureProbe
-from gpdwarp.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
-from gpdwarp.params import Param
-from gpdwarp.scene import Scene, placement_of, placement_params, register
-from gpdwarp.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
+from gpdwarp.parts.bend import first_wave_arrival, notched_semicircular_bend, rigid_contact_zone, summarize_bend
+from gpdwarp.parts.crack import CrackTracker, summarize_crack
+from gpdwarp.parts.fracture import FractureProbe
+from gpdwarp.core.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
+from gpdwarp.core.params import Param
+from gpdwarp.run.scene import Scene, placement_of, placement_params, register
+from gpdwarp.core.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 
 DIAMETER, NOTCH_LENGTH, SPAN = 0.050, 0.005, 0.0333  # [m]
 
@@ -32,7 +32,7 @@ class NSCB(Scene):
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
         "strength_scaling": Param(None, "", "Weibull scale per particle: none (the paper's) or volume "
-                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS,
+                                  "(weakest-link, gpdwarp/core/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS,
                                   optional=True),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
         "support_radius": Param(2.5e-3, "m", "radius of the two support pins", low=0.5e-3, high=0.02),
@@ -41,7 +41,7 @@ class NSCB(Scene):
         "protect_depth": Param(3.0e-3, "m", "particles within this depth of the pins never fail (docs/nscb.md)", low=0.0, high=0.01),
         "time_cap": Param(300.0e-6, "s", "simulated time at which the run stops at the latest", low=0.0, high=1e-2, low_open=True),
         "settle_time": Param(0.0, "s", "run on for this long after the split", low=0.0, high=1e-3),
-        "speed_window": Param(5.0e-6, "s", "crack-speed difference window W (gpdwarp/crack.py)", low=1e-7, high=1e-4),
+        "speed_window": Param(5.0e-6, "s", "crack-speed difference window W (gpdwarp/parts/crack.py)", low=1e-7, high=1e-4),
         **placement_params("y"),
     }
     record_interval = 0.5e-6

@@ -7,13 +7,13 @@ stop_ratio x peak and the fragment count has not changed for settle_time, or at 
 What a failure does is `damage_law`'s: particle (the default), pair or phasefield (docs/fracture.md).
 """
 
-from gpdwarp.fracture import FractureProbe, summarize_fracture
-from gpdwarp.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
-from gpdwarp.material import Material
-from gpdwarp.params import Param
-from gpdwarp.scene import Scene, placement_of, placement_params, register
-from gpdwarp.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
-from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
+from gpdwarp.parts.fracture import FractureProbe, summarize_fracture
+from gpdwarp.core.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
+from gpdwarp.core.material import Material
+from gpdwarp.core.params import Param
+from gpdwarp.run.scene import Scene, placement_of, placement_params, register
+from gpdwarp.core.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
+from gpdwarp.parts.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
 
 SIZE = PAPER_PRISM
 # The platen's speed ramp (docs/fracture.md, "Loading"): as long as it can be while the platen
@@ -42,7 +42,7 @@ class UCS(Scene):
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1.0e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
         "strength_scaling": Param(None, "", "Weibull scale per particle: none (the paper's) or volume "
-                                  "(weakest-link, gpdwarp/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS,
+                                  "(weakest-link, gpdwarp/core/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS,
                                   optional=True),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str,
                             choices=DAMAGE_LAWS),

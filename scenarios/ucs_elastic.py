@@ -5,9 +5,9 @@ come back as the input E and nu (verification of the core engine). The modulus f
 platen travel (youngs_modulus_nominal) also carries the platen and end-zone compliance.
 """
 
-from gpdwarp.params import Param
-from gpdwarp.scene import Scene, placement_of, placement_params, register
-from gpdwarp.uniaxial import PAPER_PRISM, check_spacing, fit_elastic_constants, prism_between_platens, spacing_param
+from gpdwarp.core.params import Param
+from gpdwarp.run.scene import Scene, placement_of, placement_params, register
+from gpdwarp.parts.uniaxial import PAPER_PRISM, check_spacing, fit_elastic_constants, prism_between_platens, spacing_param
 
 SIZE = PAPER_PRISM
 

@@ -3,7 +3,7 @@
 import numpy as np
 
 from gpdwarp import GPDSolver, Material, ModelBuilder
-from gpdwarp.geometry import cuboid
+from gpdwarp.core.geometry import cuboid
 
 
 def block(size, dx, device, origin=(0.0, 0.0, 0.0), material=None, planes=(), **solver_options):

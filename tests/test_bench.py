@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from gpdwarp.bench import HAND_WRITTEN_MARKER
+from gpdwarp.studies.bench import HAND_WRITTEN_MARKER
 
 KERNELS = ("neighbour_build", "correction_matrices", "deformation_and_stress_with_damage_check",
            "stress_divergence_hourglass_viscosity", "particle_contact", "integration", "fracture_step",
@@ -53,7 +53,7 @@ def _report(device, name, rate_1m=None):
 
 
 def test_goals_table_judges_a_gpu_run_on_the_gpu_goal_only():
-    from gpdwarp.bench import GPU_GOAL, goals_table
+    from gpdwarp.studies.bench import GPU_GOAL, goals_table
 
     def row(table):
         (line,) = [x for x in table.splitlines() if x.startswith(f"| {GPU_GOAL}")]

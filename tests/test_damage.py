@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from gpdwarp.heterogeneity import weibull_mean, weibull_scale, weibull_strength, weibull_variance
+from gpdwarp.core.heterogeneity import weibull_mean, weibull_scale, weibull_strength, weibull_variance
 from gpdwarp.kernels.material import hoek_brown_3d_index  # noqa: F401  (the function under test lives there)
 from helpers import block, reference_positions, set_displacement
 
@@ -184,8 +184,8 @@ def test_released_plane_cuts_every_pair_across_it_and_no_other(device):
 
 
 def _block_energy(model, state):
-    """Every term of the ledger that a free block has (gpdwarp/measure.py), re-forming taken out."""
-    from gpdwarp.measure import energies
+    """Every term of the ledger that a free block has (gpdwarp/core/energy.py), re-forming taken out."""
+    from gpdwarp.core.energy import energies
 
     h = state.numpy()
     e = energies(model, h)

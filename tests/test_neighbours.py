@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from gpdwarp.geometry import cuboid
+from gpdwarp.core.geometry import cuboid
 from gpdwarp.kernels.neighbours import brute_force_neighbours, build_neighbour_list
 
 

@@ -12,12 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from gpdwarp.crack import CrackTracker
-from gpdwarp.geometry import cylinder, disc, lattice_notch, semicircular_disc
+from gpdwarp.parts.crack import CrackTracker
+from gpdwarp.core.geometry import cylinder, disc, lattice_notch, semicircular_disc
 from gpdwarp.kernels import contact as contact_kernels
-from gpdwarp.material import Material
-from gpdwarp.model import PLANE_PENALTY_FACTOR, Cylinder, ModelBuilder
-from gpdwarp.runner import Run
+from gpdwarp.core.material import Material
+from gpdwarp.core.model import PLANE_PENALTY_FACTOR, Cylinder, ModelBuilder
+from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.nscb import DIAMETER, NOTCH_LENGTH, NSCB
 
 DX = 2.5e-3

@@ -7,12 +7,12 @@ import pytest
 import warp as wp
 
 from gpdwarp import Material
-from gpdwarp.fragments import BondFragmentCounter
+from gpdwarp.parts.fragments import BondFragmentCounter
 from gpdwarp.kernels import pairs as pair_kernels
 from gpdwarp.kernels.pairs import FACET_MOMENT_DENSITY, NO_FACET
-from gpdwarp.runner import Run
+from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.ucs import UCS
-from gpdwarp.verification import break_pairs, notched_bar, single_defect
+from gpdwarp.studies.verification import break_pairs, notched_bar, single_defect
 from helpers import block, reference_positions, set_displacement
 
 MAT = Material()

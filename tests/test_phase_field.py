@@ -6,10 +6,10 @@ import pytest
 import warp as wp
 
 from gpdwarp import Material
-from gpdwarp.fracture import FractureProbe
+from gpdwarp.parts.fracture import FractureProbe
 from gpdwarp.kernels import phasefield as pf
 from gpdwarp.kernels.material import saint_venant_kirchhoff_stress
-from gpdwarp.verification import notched_bar
+from gpdwarp.studies.verification import notched_bar
 from helpers import block, reference_positions
 
 MAT = Material()
@@ -65,7 +65,7 @@ def test_damage_profile_decays_over_the_length_scale():
 
 
 def test_notched_bar_breaks_along_one_band():
-    """The notched bar of gpdwarp.verification in tension (500 us): the fully damaged particles
+    """The notched bar of gpdwarp.studies.verification in tension (500 us): the fully damaged particles
     (d >= 0.95) lie in a band around the notch plane, within 2 dx of it (measured: the four layers
     that face it), and the bar ends in two pieces of about half the mass (measured 0.45 and 0.45;
     the band's particles are in neither). The energy dissipated is printed beside G_I x ligament,
@@ -88,7 +88,7 @@ def test_notched_bar_breaks_along_one_band():
 def test_phase_field_ucs_balances_its_energy(speed):
     """A coarse phase-field ucs run (dx 5 mm): the energy the damage frees is booked, so the
     ledger closes as for the other laws (the bound of tests/test_ucs_fracture.py, 6%)."""
-    from gpdwarp.runner import Run
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
 
     s = Run(UCS({"dx": 5.0e-3, "speed": speed, "damage_law": "phasefield"}), None, quiet=True).execute()

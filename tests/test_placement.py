@@ -1,5 +1,5 @@
 """Invariance under placement: a scene moved by metres or turned onto another loading axis gives
-the answer it gives at its origin (gpdwarp/geometry.py Placement, gpdwarp/model.py origin).
+the answer it gives at its origin (gpdwarp/core/geometry.py Placement, gpdwarp/core/model.py origin).
 
 The model keeps the user's coordinates in float64 and gives its kernels float32 offsets from
 its origin, the placement's origin. A moved scene therefore computes on the same float32
@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 import gpdwarp.scenarios.ucs_elastic as ucs_elastic_module
-from gpdwarp.geometry import Placement, Slit
-from gpdwarp.runner import Run
+from gpdwarp.core.geometry import Placement, Slit
+from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.nscb import NSCB
 from gpdwarp.scenarios.ucs import UCS
 from gpdwarp.scenarios.ucs_elastic import UCSElastic

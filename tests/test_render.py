@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from gpdwarp.recorders import FrameRecorder, read_history
+from gpdwarp.run.recorders import FrameRecorder, read_history
 from gpdwarp.render import frames as F
 from gpdwarp.render import plots as P
 
@@ -21,8 +21,8 @@ SMALL = (200, 200)  # images in these tests; big enough for ~15 px particles, sm
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     """ucs-elastic at dx = 5 mm to 1e-4 strain: 480 particles, 11 frames, a few seconds on a CPU."""
-    from gpdwarp.runner import Run
-    from gpdwarp.scene import get_scene
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios import get_scene
 
     out = tmp_path_factory.mktemp("render") / "run"
     scene = get_scene("ucs-elastic")({"dx": 0.005, "strain_end": 1.0e-4})
@@ -34,8 +34,8 @@ def tiny_run(tmp_path_factory):
 def pair_run(tmp_path_factory):
     """ucs under the pair damage law at dx = 5 mm to its end: 480 particles, 14 frames, the last ones with
     thousands of broken pairs in frames/cracks_NNNNNN.vtu; a few seconds on a CPU."""
-    from gpdwarp.runner import Run
-    from gpdwarp.scene import get_scene
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios import get_scene
 
     out = tmp_path_factory.mktemp("render-pair") / "run"
     scene = get_scene("ucs")({"dx": 0.005, "damage_law": "pair"})
@@ -54,8 +54,8 @@ def test_a_placed_run_is_drawn_in_its_native_frame(tiny_run, tmp_path):
     the platen contact, switching on and off at a radius a hair under dx/2, amplifies rounding in
     this short dynamic run: measured 2.7e-4 and 2.4e-3 for the turn, 2.0e-4 and 1.9e-3 for the
     same run with its platen speed changed by 2^-20."""
-    from gpdwarp.runner import Run
-    from gpdwarp.scene import get_scene
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios import get_scene
 
     out = tmp_path / "placed"
     params = {"dx": 0.005, "strain_end": 1.0e-4, "origin_x": 5.0, "origin_z": -2.0, "load_axis": "x"}

@@ -26,15 +26,17 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from gpdwarp import GPDSolver, Material, ModelBuilder
-from gpdwarp import checkpoint as ckpt
+from gpdwarp.run import checkpoint as ckpt
 from gpdwarp.cli import main
-from gpdwarp.geometry import cuboid, face_layer
-from gpdwarp.params import ParameterError, check_material, load_params_file
-from gpdwarp.recorders import read_history
-from gpdwarp.runner import Guard, Run, RunInterrupted, SimulationError, prepare_run_dir
+from gpdwarp.core.geometry import cuboid, face_layer
+from gpdwarp.core.params import ParameterError, check_material, load_params_file
+from gpdwarp.run.recorders import read_history
+from gpdwarp.run.guards import Guard
+from gpdwarp.run.rundir import prepare_run_dir
+from gpdwarp.run.runner import Run, RunInterrupted, SimulationError
 from gpdwarp.scenarios.ucs import UCS
 from gpdwarp.scenarios.ucs_elastic import UCSElastic
-from gpdwarp.scene import Scene
+from gpdwarp.run.scene import Scene
 from helpers import block, reference_positions, set_displacement, total_energy
 from test_waves import roughness
 

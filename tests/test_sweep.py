@@ -1,4 +1,4 @@
-"""Ensembles (gpdwarp/sweep.py): seeds, grids, statistics, a real Dask LocalCluster, interrupt and resume.
+"""Ensembles (gpdwarp/studies/sweep.py): seeds, grids, statistics, a real Dask LocalCluster, interrupt and resume.
 
 The runs are ucs at dx = 5 mm (480 particles, about a second each) at the fast speeds."""
 
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from gpdwarp.cli import main
-from gpdwarp.params import ParameterError
-from gpdwarp.sweep import (Member, aggregate, derive_seed, expand, fit_with_uncertainty, load_sweep_file, parse_grid,
-                           physics, t_interval)
+from gpdwarp.core.params import ParameterError
+from gpdwarp.studies.aggregate import aggregate, fit_with_uncertainty, t_interval
+from gpdwarp.studies.sweep import Member, derive_seed, expand, load_sweep_file, parse_grid, physics
 
 SMALL = ["--set", "dx=0.005"]
 
@@ -104,7 +104,7 @@ def test_dask_local_cluster_sweep_equals_runs_alone(tmp_path):
     """Two worker processes of a real LocalCluster, reached through --scheduler; every run's summary
     equals the same run (same seed) done alone in this process."""
     distributed = pytest.importorskip("dask.distributed")
-    from gpdwarp.runner import Run
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
 
     import warp as wp
@@ -134,14 +134,14 @@ def die_once(scene, params, run_dir, *rest):
     if params["speed"] == 20.0 and not marker.exists():
         marker.write_text(str(os.getpid()))
         os._exit(1)
-    from gpdwarp.sweep import run_member
+    from gpdwarp.studies.sweep import run_member
 
     return run_member(scene, params, run_dir, *rest)
 
 
 def test_dask_worker_death_loses_only_its_own_run(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
-    from gpdwarp.sweep import Sweep, run_sweep
+    from gpdwarp.studies.sweep import Sweep, run_sweep
 
     members = expand("ucs", {"speed": ["20", "40"]}, seeds=1, fixed={"dx": "0.005"})
     sweep = Sweep("ucs", members, tmp_path / "out", 1, 1)
@@ -186,7 +186,7 @@ def test_interrupted_sweep_resumes_without_redoing_complete_runs(tmp_path):
 
 def test_sigterm_to_a_sweep_stops_its_pool_runs_with_checkpoints(tmp_path):
     """SIGTERM to the sweep's own process (not its group) must stop the runs in its pool too
-    (gpdwarp/pool.py): each writes a checkpoint and an "interrupted" summary, nothing is left
+    (gpdwarp/studies/pool.py): each writes a checkpoint and an "interrupted" summary, nothing is left
     running, no aggregate is written, and the exit code is 128 + 15. Runs at 0.4 and 0.5 m/s
     take about 20 s at dx = 5 mm: they are caught once each has recorded 50 rows."""
     out = tmp_path / "out"
@@ -227,10 +227,10 @@ def test_sigterm_to_a_sweep_stops_its_pool_runs_with_checkpoints(tmp_path):
 
 EARLY_SIGNAL_SCRIPT = """
 import os, signal, sys
-from gpdwarp.pool import _init_pool_process
-_init_pool_process()  # what the pool runs first in each of its processes
+from gpdwarp.run.signals import init_pool_process
+init_pool_process()  # what the pool runs first in each of its processes
 os.kill(os.getpid(), signal.SIGTERM)  # before any run exists: held, not fatal
-from gpdwarp.runner import Run, RunInterrupted
+from gpdwarp.run.runner import Run, RunInterrupted
 from gpdwarp.scenarios.ucs import UCS
 try:
     Run(UCS({"dx": 0.005}), sys.argv[1], quiet=True).execute()

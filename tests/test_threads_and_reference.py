@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gpdwarp import GPDSolver
-from gpdwarp.reference_numpy import NumpyElasticStep
+from gpdwarp.studies.reference_numpy import NumpyElasticStep
 from gpdwarp.scenarios.ucs import UCS
 
 

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 
-from gpdwarp.runner import Run
+from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.ucs_elastic import UCSElastic
 
 

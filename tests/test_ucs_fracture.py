@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from gpdwarp.runner import Run
+from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.ucs import UCS
 
 SEEDS = (1, 2, 3)
@@ -107,7 +107,7 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
 
 # Energy bookkeeping of a fracture run: kinetic + strain + contact + viscous + hourglass + damage
 # dissipation against the initial energy, the platens' work and the (numerical) re-forming
-# energy, the last three booked per particle on the step path (gpdwarp/measure.py:
+# energy, the last three booked per particle on the step path (gpdwarp/core/energy.py:
 # EnergyLedger). What is left is time integration through the failure cascade: at dx = 5 mm,
 # homogeneous, 2 m/s, seed 1 the final error is +0.74%, -0.15%, -0.07% at dt, dt/2, dt/4.
 # Measured over these 15 runs (largest |error| per case): homogeneous 0.007, omega 5 0.041,

@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from gpdwarp import Material
-from gpdwarp.verification import bar_wave_speed
+from gpdwarp.studies.verification import bar_wave_speed
 from helpers import block, reference_positions, run_steps, set_displacement, total_energy
 
 

@@ -11,8 +11,8 @@ constants for this process only and prints one line per case:
 
 import json
 
-import gpdwarp.model as model
-from gpdwarp.runner import Run, SimulationError
+import gpdwarp.core.model as model
+from gpdwarp.run.runner import Run, SimulationError
 from gpdwarp.scenarios.ucs import UCS
 
 CASES = [  # (contact distance / dx, contact stiffness / (E dx), platen speed m/s)

@@ -150,7 +150,7 @@ stress_kernels.launch_stress = launch_stress
 damage_kernels.launch_interaction_factor = launch_interaction_factor
 
 if __name__ == "__main__":
-    import gpdwarp.runner as runner
+    import gpdwarp.run.runner as runner
     from gpdwarp.scenarios.ucs import UCS
 
     runner.ENERGY_GUARD_BOUND = 1.0e9

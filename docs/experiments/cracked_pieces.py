@@ -5,7 +5,7 @@ multi_crack.patch a cracked particle that has not been released still carries lo
 its neighbours. This script reads RUN_DIR/checkpoint.npz and prints the failed, released and
 cracked-only fractions, how many cracked particles hold two and three cracks (multi_crack),
 and the pieces: connected components of the breakable particles not released, linked by pairs
-that are not cut, of at least 1% of the particles (the fragments' minimum of gpdwarp/fragments.py).
+that are not cut, of at least 1% of the particles (the fragments' minimum of gpdwarp/parts/fragments.py).
 
     .venv/bin/python docs/experiments/cracked_pieces.py RUN_DIR [RUN_DIR ...]
 """

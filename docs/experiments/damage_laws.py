@@ -6,12 +6,12 @@ NOT part of the package. Runs, each in a fresh process (two at a time, one threa
   G_II 300 and 30 000 J/m^2, no residual friction, omega 5, and with crack tracking;
 - the phase field at 2 m/s with omega 5 and with l = 2 dx;
 - the pair law and the phase field at 2 m/s at dx 3 and 1.5 mm (the resolution trend);
-- gpdwarp.verification.single_defect under the pair law to 92, 110, 130 and 150 MPa;
-- gpdwarp.verification.notched_bar under the pair law and the phase field (500 us);
+- gpdwarp.studies.verification.single_defect under the pair law to 92, 110, 130 and 150 MPa;
+- gpdwarp.studies.verification.notched_bar under the pair law and the phase field (500 us);
 - nscb at dx 1.5 mm under the three laws.
-Material constants are changed by giving the scene a modified Material (gpdwarp.uniaxial builds the
+Material constants are changed by giving the scene a modified Material (gpdwarp.parts.uniaxial builds the
 prism with Material() unless told otherwise), the friction through kernels/pairs.py RESIDUAL_FRICTION
-(read at every launch), the phase-field length through gpdwarp/solver.py PHASE_FIELD_LENGTH_RATIO.
+(read at every launch), the phase-field length through gpdwarp/core/solver.py PHASE_FIELD_LENGTH_RATIO.
 
     .venv/bin/python docs/experiments/damage_laws.py [--quick] [--out docs/experiments/damage_laws.md]
     # about 40 minutes on 2 cores; --quick: the ucs cases at dx 5 mm only (two minutes)
@@ -35,8 +35,8 @@ def ucs_case(label: str, params: dict, material: dict | None = None, friction: f
     wp.config.quiet = True
     from gpdwarp import uniaxial
     from gpdwarp.kernels import pairs
-    from gpdwarp.material import Material
-    from gpdwarp.runner import Run
+    from gpdwarp.core.material import Material
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
 
     if material:
@@ -64,7 +64,7 @@ def defect_case(stress: float) -> dict:
     os.environ["GPDWARP_THREADS"] = "1"
     import numpy as np
 
-    from gpdwarp.verification import single_defect
+    from gpdwarp.studies.verification import single_defect
 
     r = single_defect("pair", stress)
     q = r["solver"].pair_softening.numpy()[: r["solver"].model.pair_count]
@@ -77,8 +77,8 @@ def bar_case(law: str) -> dict:
     os.environ["GPDWARP_THREADS"] = "1"
     import numpy as np
 
-    from gpdwarp.fracture import FractureProbe
-    from gpdwarp.verification import notched_bar
+    from gpdwarp.parts.fracture import FractureProbe
+    from gpdwarp.studies.verification import notched_bar
 
     r = notched_bar(damage_law=law)
     model, X = r["model"], r["reference_positions"]
@@ -104,8 +104,8 @@ def nscb_case(law: str, dx: float = 1.5e-3) -> dict:
     import warp as wp
 
     wp.config.quiet = True
-    from gpdwarp.recorders import particle_pair_damage
-    from gpdwarp.runner import Run
+    from gpdwarp.run.recorders import particle_pair_damage
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.nscb import NSCB
 
     run = Run(NSCB({"dx": dx, "damage_law": law}), None, quiet=True)

@@ -48,7 +48,7 @@ def main():
     import warp as wp
 
     wp.config.quiet = True
-    from gpdwarp.runner import Run
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
 
     params = dict(a.split("=", 1) for a in args.set)
@@ -73,7 +73,7 @@ def main():
             intact = value < 0.95
             share = f"fully damaged (d >= 0.95) {100 * np.mean(~intact):.1f}%, d >= 0.5 {100 * np.mean(value >= 0.5):.1f}%"
         elif args.law == "pair":
-            from gpdwarp.recorders import particle_pair_damage
+            from gpdwarp.run.recorders import particle_pair_damage
 
             value = particle_pair_damage(model, host)[0]
             intact = value < 1.0

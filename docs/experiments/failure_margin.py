@@ -22,7 +22,7 @@ import warp as wp
 wp.config.quiet = True
 
 from gpdwarp.scenarios.ucs import UCS  # noqa: E402
-from gpdwarp.solver import GPDSolver  # noqa: E402
+from gpdwarp.core.solver import GPDSolver  # noqa: E402
 
 scene = UCS({"speed": 2.0, "omega": 20.0, "seed": 1, "damage_law": "particle"})
 model, options = scene.build("cpu")

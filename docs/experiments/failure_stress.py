@@ -18,7 +18,7 @@ import warp as wp
 wp.config.quiet = True
 
 from gpdwarp.scenarios.ucs import UCS  # noqa: E402
-from gpdwarp.solver import GPDSolver  # noqa: E402
+from gpdwarp.core.solver import GPDSolver  # noqa: E402
 
 speed = float(sys.argv[1]) if len(sys.argv) > 1 else 2.0
 scene = UCS({"speed": speed, "omega": 20.0, "seed": 1, "damage_law": "particle"})

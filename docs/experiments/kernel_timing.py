@@ -19,7 +19,7 @@ from gpdwarp.kernels import contact as contact_kernels
 from gpdwarp.kernels import forces as force_kernels
 from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.scenarios.ucs import UCS
-from gpdwarp.solver import GPDSolver  # noqa: E402
+from gpdwarp.core.solver import GPDSolver  # noqa: E402
 
 model, _ = UCS({"dx": 0.001}).build("cpu")
 n, pairs = model.particle_count, model.pair_count

@@ -7,8 +7,8 @@ to 0, reproduced here by a wrapper). Prints a markdown table; docs/method.md quo
 
 import gpdwarp.scenarios.ucs as ucs_module
 import gpdwarp.scenarios.ucs_elastic as elastic_module
-from gpdwarp.runner import Run
-from gpdwarp.scene import get_scene
+from gpdwarp.run.runner import Run
+from gpdwarp.scenarios import get_scene
 
 
 def absolute(original):

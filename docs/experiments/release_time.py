@@ -9,7 +9,7 @@ prints one line per case, with the time from 0.1% to 90% of the final damage:
     .venv/bin/python docs/experiments/release_time.py            # ~6 minutes on 2 cores
 """
 
-from gpdwarp.runner import Run
+from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.ucs import UCS
 
 

@@ -14,8 +14,8 @@ import warp as wp
 
 wp.config.quiet = True
 
-import gpdwarp.solver as solver_module  # noqa: E402
-from gpdwarp.solver import GPDSolver  # noqa: E402
+import gpdwarp.core.solver as solver_module  # noqa: E402
+from gpdwarp.core.solver import GPDSolver  # noqa: E402
 from timing import strained_specimen  # noqa: E402  (docs/experiments/timing.py)
 
 threads = int(sys.argv[1]) if len(sys.argv) > 1 else None

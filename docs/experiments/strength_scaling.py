@@ -19,7 +19,7 @@ SCALINGS = ("none", "volume")
 
 
 def one(case):
-    from gpdwarp.runner import Run
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
 
     law, scaling, dx = case

@@ -21,7 +21,7 @@ wp.config.quiet = True
 
 from gpdwarp.kernels import contact, stress  # noqa: E402
 from gpdwarp.kernels.forces import CPU_COMPILER_FLAGS  # noqa: E402
-from gpdwarp.solver import GPDSolver  # noqa: E402
+from gpdwarp.core.solver import GPDSolver  # noqa: E402
 from timing import best, strained_specimen  # noqa: E402  (docs/experiments/timing.py)
 
 COMMITTED = 'wp.set_module_options({"enable_backward": False})'

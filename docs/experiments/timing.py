@@ -14,14 +14,14 @@ def best(fn, repeat=5):
 
 
 def strained_specimen(threads=None, damage=True, random_velocities=True):
-    """The bench's 60k specimen (ucs prism at dx = 1 mm) under its uniform strain (gpdwarp.bench),
+    """The bench's 60k specimen (ucs prism at dx = 1 mm) under its uniform strain (gpdwarp.studies.bench),
     with random velocities (normal, 0.1 m/s: about half the pairs approach, so the viscosity
     branch runs) unless told otherwise, and its forces evaluated: (model, solver, state)."""
     import numpy as np
 
-    from gpdwarp.bench import SIZES, apply_bench_strain
+    from gpdwarp.studies.bench import SIZES, apply_bench_strain
     from gpdwarp.scenarios.ucs import UCS
-    from gpdwarp.solver import GPDSolver
+    from gpdwarp.core.solver import GPDSolver
 
     model, _ = UCS({"dx": SIZES["60k"]}).build("cpu")
     solver = GPDSolver(model, damage=damage, damage_law="particle", threads=threads)

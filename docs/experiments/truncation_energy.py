@@ -26,7 +26,7 @@ from gpdwarp.kernels import correction as correction_kernels
 from gpdwarp.kernels import damage as damage_kernels
 from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.scenarios.ucs import UCS
-from gpdwarp.solver import GPDSolver
+from gpdwarp.core.solver import GPDSolver
 
 T_END = 140.0e-6
 

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.geometry import Placement, cuboid, face_layer, lattice_counts
-from gpdwarp.material import Material
-from gpdwarp.measure import energies, layer_mean_displacement, plane_reaction
-from gpdwarp.model import ModelBuilder, Plane
-from gpdwarp.params import Param, ParameterError
+from gpdwarp.core.geometry import Placement, cuboid, face_layer, lattice_counts
+from gpdwarp.core.material import Material
+from gpdwarp.core.energy import energies
+from gpdwarp.parts.probes import layer_mean_displacement, plane_reaction
+from gpdwarp.core.model import ModelBuilder, Plane
+from gpdwarp.core.params import Param, ParameterError
 
 AXES = "xyz"
 PAPER_PRISM = (0.050, 0.060, 0.020)  # x (width), y (height, the load axis), z (thickness) [m]

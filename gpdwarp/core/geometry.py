@@ -28,7 +28,7 @@ class Placement:
     (1, 1, 1)): it maps the lattice onto itself without rounding and a box onto a box, and it
     keeps the particles in their native order, so a placed specimen has the same particles with
     the same Weibull draws in the same places. The model keeps `origin` in float64 and gives its
-    kernels float32 offsets from it (gpdwarp/model.py), so a placed scene computes on the same
+    kernels float32 offsets from it (gpdwarp/core/model.py), so a placed scene computes on the same
     numbers as at its origin.
     """
 

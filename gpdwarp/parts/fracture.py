@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.fragments import DEFAULT_MIN_FRACTION, BondFragmentCounter, FragmentCounter
+from gpdwarp.parts.fragments import DEFAULT_MIN_FRACTION, BondFragmentCounter, FragmentCounter
 
 INITIATION_FRACTION = 1.0e-3
 MIXED_MODE_BOUNDS = (0.25, 0.75)

@@ -1,4 +1,5 @@
-"""Quantities read off a state on the host, for recorders (never on the step path)."""
+"""The energy of a State, read off host copies (never on the step path): the terms of the
+balance (energies), the contact energies the kernels do not book, and the run's EnergyLedger."""
 
 from __future__ import annotations
 
@@ -22,16 +23,6 @@ def energies(model, host: dict) -> dict:
         "hourglass_dissipation": float(np.sum(host["particle_hourglass_work"], dtype=np.float64)),
         "external_work": float(np.sum(host["particle_external_work"], dtype=np.float64)),
     }
-
-
-def plane_reaction(model, host: dict, name: str) -> float:
-    """Total normal force [N] that plane `name` exerts on the particles (>= 0, pushing)."""
-    k = model.plane_index(name)
-    return float(np.sum(host["plane_force"][:, k], dtype=np.float64))
-
-
-def layer_mean_displacement(host: dict, mask: np.ndarray, axis: int) -> float:
-    return float(np.mean(host["particle_displacement"][mask, axis], dtype=np.float64))
 
 
 def reference_pairs(model) -> tuple[np.ndarray, np.ndarray]:

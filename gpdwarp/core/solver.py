@@ -16,8 +16,8 @@ from gpdwarp.kernels import integrate as integrate_kernels
 from gpdwarp.kernels import pairs as pair_kernels
 from gpdwarp.kernels import phasefield as phase_kernels
 from gpdwarp.kernels import stress as stress_kernels
-from gpdwarp.model import Model
-from gpdwarp.state import State
+from gpdwarp.core.model import Model
+from gpdwarp.core.state import State
 
 # dt = CFL_FACTOR * dx / c_p. Explicit SPH with h = 1.2 dx and the plane penalty of
 # model.PLANE_PENALTY_FACTOR is stable up to about 0.5 (measured by tests/test_stability.py);

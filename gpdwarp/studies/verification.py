@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from gpdwarp.geometry import Slit, cuboid
-from gpdwarp.material import Material
-from gpdwarp.model import ModelBuilder
-from gpdwarp.solver import GPDSolver
+from gpdwarp.core.geometry import Slit, cuboid
+from gpdwarp.core.material import Material
+from gpdwarp.core.model import ModelBuilder
+from gpdwarp.core.solver import GPDSolver
 
 
 def bar_wave_speed(dx: float, length: float = 0.24, section: float = 0.005, width: float = 0.010,
@@ -76,7 +76,7 @@ def single_defect(damage_law: str, stop_stress: float, max_failed: int = 500, dx
 
     Returns stress [Pa] at the stop, the failed mask, each particle's distance from the pore [dx]
     and the solver."""
-    from gpdwarp.runner import Run
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
 
     run = Run(UCS({"omega": None, "speed": speed, "dx": dx, "damage_law": damage_law}), None, quiet=True)

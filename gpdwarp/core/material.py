@@ -27,7 +27,7 @@ class Material:
             energy of intact rock from post-failure curves is 1e3-1e4 J/m^2 and grows with
             confinement (Wong 1982, Westerly granite); 3e3 J/m^2, the geometric middle of that
             range, for the unconfined specimens of this project (docs/fracture.md shows 1e3 and 1e4).
-        weibull_reference_volume: V_0 [m^3] of `strength_scaling = volume` (gpdwarp/heterogeneity.py):
+        weibull_reference_volume: V_0 [m^3] of `strength_scaling = volume` (gpdwarp/core/heterogeneity.py):
             the volume whose elements follow the Weibull law of scale sigma_c. The paper's own
             particles, (1.2 mm)^3: its step counts put its spacing at about 1.2 mm
             (../shared/PHYSICS.md section 1), and its sigma_c = 200 MPa is the scale its particles

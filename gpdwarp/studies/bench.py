@@ -26,7 +26,7 @@ from gpdwarp.kernels import integrate as integrate_kernels
 from gpdwarp.kernels import neighbours as neighbour_kernels
 from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.kernels.launch import launch_split
-from gpdwarp.solver import GPDSolver
+from gpdwarp.core.solver import GPDSolver
 
 # UCS specimen spacing for each size; "1M" is the lattice nearest a million particles that the
 # 60 x 50 x 20 mm prism allows (dx = 0.4 mm: 937 500 particles), for the GPU goal
@@ -158,7 +158,7 @@ class SizeBench:
         phase.update_forces(fa)
         phase.contact_active = True
         # the same scene placed elsewhere and turned (BENCH_PLACEMENT), timed in the same rounds
-        from gpdwarp.scene import placement_of
+        from gpdwarp.run.scene import placement_of
 
         placed_scene = UCS({"dx": dx, **BENCH_PLACEMENT})
         placed_model, _ = placed_scene.build(device)
@@ -208,7 +208,7 @@ class SizeBench:
         self.numpy_seconds = None
         self._numpy_step = None
         if numpy_reference:
-            from gpdwarp.reference_numpy import NumpyElasticStep
+            from gpdwarp.studies.reference_numpy import NumpyElasticStep
 
             ref = NumpyElasticStep(model, fracture.hourglass_alpha)
             u = a.particle_displacement.numpy().astype(np.float64)
@@ -265,7 +265,7 @@ def default_sizes(device) -> tuple[str, ...]:
 
 
 def run_bench(device="cpu", sizes=None, threads=None, repeat=None, numpy_reference=True) -> dict:
-    from gpdwarp.solver import default_threads
+    from gpdwarp.core.solver import default_threads
 
     device = wp.get_device(device)
     sizes = sizes or default_sizes(device)

@@ -13,7 +13,7 @@ initializer): the run then stops at its first step with a checkpoint instead of 
 dying without one. Only the interpreter's own start-up, before the initializer, is unguarded.
 
 SIGINT is not forwarded: Ctrl-C in a terminal reaches the whole process group already, and
-a second signal would make a run stop without its checkpoint (gpdwarp/runner.py). The
+a second signal would make a run stop without its checkpoint (gpdwarp/run/runner.py). The
 parent still cancels the runs not yet started and waits for the running ones to stop.
 """
 
@@ -28,30 +28,9 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from multiprocessing import get_context
 
+from gpdwarp.run.signals import init_pool_process
+
 STOP_TIMEOUT = 60.0  # s
-
-# a signal that reached this (pool) process before a run could handle it; see take_pending_signal
-_pending_signal: list[int] = []
-
-
-def _remember_signal(signum, frame) -> None:
-    _pending_signal.append(signum)
-
-
-def _init_pool_process() -> None:
-    """Pool initializer: hold SIGTERM and SIGINT until a run takes them (gpdwarp/runner.py)."""
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _remember_signal)
-
-
-def take_pending_signal() -> int | None:
-    """The first signal this process received under _init_pool_process and nobody took yet."""
-    if not _pending_signal:
-        return None
-    signum = _pending_signal[0]
-    _pending_signal.clear()
-    return signum
-
 
 class PoolInterrupted(Exception):
     """A signal stopped a study or sweep; exit_code = 128 + signal number."""
@@ -74,7 +53,7 @@ def _forward(signum: int) -> None:
 def interruptible_pool(workers: int):
     """A spawn-context ProcessPoolExecutor that SIGTERM and SIGINT stop as described above."""
     pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=get_context("spawn"),
-                               initializer=_init_pool_process)
+                               initializer=init_pool_process)
     previous = {}
 
     def handler(signum, frame):

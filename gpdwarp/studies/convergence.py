@@ -4,7 +4,7 @@ Per resolution: the elastic modulus from ucs-elastic (analytic 32 GPa), the bar-
 (analytic c_0 = 3475 m/s; bar 300 x 12 x 12 mm, pulse width 20 mm, the same physical
 problem at every dx) and two ucs fracture runs at 2 m/s, omega 20, seed 1: with the paper's
 per-particle Weibull draw (strength_scaling none) and with the volume-scaled one (volume,
-gpdwarp/heterogeneity.py); peak stress and its change from the previous, coarser resolution.
+gpdwarp/core/heterogeneity.py); peak stress and its change from the previous, coarser resolution.
 Writes a CSV, a markdown table and a plot of error against wall time.
 """
 
@@ -14,10 +14,10 @@ import csv
 import time
 from pathlib import Path
 
-from gpdwarp.runner import Run
+from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.ucs import UCS
 from gpdwarp.scenarios.ucs_elastic import UCSElastic
-from gpdwarp.verification import bar_wave_speed
+from gpdwarp.studies.verification import bar_wave_speed
 
 RESOLUTIONS = (4.0e-3, 3.0e-3, 2.0e-3, 1.5e-3, 1.0e-3)
 # the peak's spread is reported over these (the issue's resolutions; 4 mm has 5 particles across

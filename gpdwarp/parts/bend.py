@@ -13,10 +13,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from gpdwarp.geometry import Placement, lattice_notch, notch_slit, semicircular_disc
-from gpdwarp.material import Material
-from gpdwarp.measure import energies, plane_reaction
-from gpdwarp.model import Cylinder, ModelBuilder, Plane
+from gpdwarp.core.geometry import Placement, lattice_notch, notch_slit, semicircular_disc
+from gpdwarp.core.material import Material
+from gpdwarp.core.energy import energies
+from gpdwarp.parts.probes import plane_reaction
+from gpdwarp.core.model import Cylinder, ModelBuilder, Plane
 
 DOWN = np.array([0.0, -1.0, 0.0])
 

@@ -4,7 +4,6 @@ next to the paper's figures, with the fitted power law sigma_peak = a (strain ra
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 from concurrent.futures import as_completed
@@ -12,52 +11,22 @@ from pathlib import Path
 
 import numpy as np
 
-from gpdwarp import paper
-from gpdwarp.params import ParameterError
-from gpdwarp.pool import interruptible_pool
+from gpdwarp.core.params import ParameterError
+from gpdwarp.studies import paper
+from gpdwarp.studies.cases import STUDIES, case_name, completed_summary
+from gpdwarp.studies.pool import interruptible_pool
 
-STRAIN_RATE_SPEEDS = (0.06, 0.4, 2.0, 4.0, 8.0, 10.0, 20.0, 30.0, 40.0)
 DIFFERENCE_FLAG = 0.30  # the table marks figures more than 30% from the paper's
-
-STUDIES = {
-    "ucs-strain-rate": {
-        "description": "omega 20, platen speeds 0.06 to 40 m/s (paper samples 1 and 4-11, Table 4)",
-        "cases": [{"speed": v, "omega": 20.0} for v in STRAIN_RATE_SPEEDS],
-    },
-    "ucs-heterogeneity": {
-        "description": "omega 5, 10, 20 at 2 m/s (paper samples 1-3)",
-        "cases": [{"speed": 2.0, "omega": w} for w in (5.0, 10.0, 20.0)],
-    },
-}
-
-
-def case_name(case: dict) -> str:
-    return "-".join(f"{k}{v:g}" if isinstance(v, float) else f"{k}{v}" for k, v in case.items())
-
 
 def _run_case(case: dict, run_dir: str, device: str) -> dict:
     """Worker: one ucs run (a fresh process each, so Warp initialises cleanly)."""
     import warp as wp
 
     wp.config.quiet = True
-    from gpdwarp.runner import Run
+    from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
 
     summary = Run(UCS(case), Path(run_dir), device=device, force=True, quiet=True).execute()
-    return summary
-
-
-def completed_summary(run_dir: Path, case: dict) -> dict | None:
-    """The summary of an earlier complete run of exactly this case, if there is one (resume)."""
-    try:
-        summary = json.loads((run_dir / "summary.json").read_text())
-        config = json.loads((run_dir / "config.json").read_text())
-    except (OSError, ValueError):
-        return None
-    if summary.get("status") != "completed":
-        return None
-    if any(config["params"].get(k) != v for k, v in case.items()):
-        return None
     return summary
 
 
@@ -167,8 +136,8 @@ def run_study(study: str, out: Path, overrides: dict, workers: int = 2, device: 
               seeds: int | None = None) -> dict:
     if study not in STUDIES:
         raise ParameterError(f"unknown study '{study}' (known: {', '.join(STUDIES)})")
-    if seeds is not None:  # an ensemble: every case x `seeds` derived seeds, with confidence intervals (gpdwarp/sweep.py)
-        from gpdwarp.sweep import run_study_ensemble
+    if seeds is not None:  # an ensemble: every case x `seeds` derived seeds, with confidence intervals (gpdwarp/studies/sweep.py)
+        from gpdwarp.studies.sweep import run_study_ensemble
 
         return run_study_ensemble(study, [dict(c) for c in STUDIES[study]["cases"]], out, overrides, seeds,
                                   workers=workers, device=device, quiet=quiet)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from gpdwarp.geometry import AXIS_NAMES, Placement
-from gpdwarp.params import Param, ParameterError, resolve
+from gpdwarp.core.geometry import AXIS_NAMES, Placement
+from gpdwarp.core.params import Param, ParameterError, resolve
 
 # a scene can sit anywhere within this distance of the coordinate origin [m]
 PLACEMENT_REACH = 1.0e4
@@ -16,9 +16,9 @@ def register(cls):
     return cls
 
 
-def get_scene(name: str) -> type["Scene"]:
-    import gpdwarp.scenarios  # noqa: F401  (registers the scenes)
-
+def scene_class(name: str) -> type["Scene"]:
+    """The registered scene `name` (the shipped ones register when gpdwarp is imported:
+    gpdwarp/__init__.py imports gpdwarp.scenarios); ParameterError naming the known ones."""
     if name not in SCENES:
         import difflib
 

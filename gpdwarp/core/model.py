@@ -7,12 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from gpdwarp.geometry import sever_pairs
+from gpdwarp.core.geometry import sever_pairs
 from gpdwarp.kernels import correction as correction_kernels
 from gpdwarp.kernels import neighbours as neighbour_kernels
 from gpdwarp.kernels.sph import SMOOTHING_LENGTH_RATIO, SUPPORT_FACTOR
-from gpdwarp.material import Material
-from gpdwarp.state import State
+from gpdwarp.core.material import Material
+from gpdwarp.core.state import State
 
 # Penalty stiffness of rigid planes, k = PLANE_PENALTY_FACTOR * E * dx. With the particle
 # mass rho dx^3 the contact frequency is sqrt(10) c_0 / dx, stable under the CFL step of the

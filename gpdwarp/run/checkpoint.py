@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from gpdwarp.params import ParameterError
+from gpdwarp.core.params import ParameterError
 
 FORMAT = "gpdwarp-checkpoint"
 VERSION = 1

@@ -1,0 +1,144 @@
+"""The package's layers import only downward, and no two modules import each other (README, ARCHITECTURE).
+
+    kernels < core < parts < run < scenarios < studies < top (cli, __main__, the package facade)
+
+render reads run directories: it imports nothing of gpdwarp outside itself, and only studies
+(plots of ensembles) and the top may import it. Every import counts, those inside functions
+too (the ast of each file, not what happens to be imported at run time).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# installed package -> source folder (pyproject.toml [tool.setuptools.package-dir])
+FOLDERS = {"gpdwarp": "gpdwarp", "gpdwarp.kernels": "kernels", "gpdwarp.render": "render",
+           "gpdwarp.scenarios": "scenarios"}
+RANKS = {"kernels": 0, "core": 1, "parts": 2, "run": 3, "scenarios": 4, "studies": 5, "top": 6}
+RENDER = "render"
+
+
+def modules() -> dict[str, Path]:
+    """Every module of the package by its installed dotted name."""
+    found = {}
+    for package, folder in FOLDERS.items():
+        base = ROOT / folder
+        for path in sorted(base.rglob("*.py")):
+            rel = path.relative_to(base).with_suffix("")
+            parts = [p for p in rel.parts if p != "__init__"]
+            name = ".".join([package, *parts])
+            if package == "gpdwarp" and parts and parts[0] in ("kernels", "render", "scenarios"):
+                continue  # not a source folder of gpdwarp (there is none; guard against strays)
+            found[name] = path
+    return found
+
+
+def layer(name: str) -> str:
+    parts = name.split(".")
+    if len(parts) == 1 or parts[1] in ("cli", "__main__"):
+        return "top"
+    return parts[1]
+
+
+def imports(path: Path, name: str, known: set[str]) -> set[str]:
+    """The package modules that the file imports (resolved to the longest known module name)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    is_package = path.name == "__init__.py"
+    out = set()
+    for node in ast.walk(tree):
+        targets = []
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = name.split(".")
+                base = base if is_package else base[:-1]
+                base = base[: len(base) - (node.level - 1)]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            targets = [module] + [f"{module}.{a.name}" for a in node.names]
+        for t in targets:
+            if not t.startswith("gpdwarp"):
+                continue
+            while t and t not in known:
+                t = t.rpartition(".")[0]
+            if t and t != name:
+                out.add(t)
+    return out
+
+
+def graph() -> tuple[dict[str, Path], dict[str, set[str]]]:
+    mods = modules()
+    known = set(mods)
+    return mods, {name: imports(path, name, known) for name, path in mods.items()}
+
+
+def test_every_layer_is_known_and_populated():
+    mods, _ = graph()
+    layers = {layer(n) for n in mods}
+    assert layers <= set(RANKS) | {RENDER}, layers - set(RANKS) - {RENDER}
+    assert set(RANKS) <= layers  # each layer holds modules (the test reads the real tree)
+    assert len(mods) > 40
+
+
+def test_imports_only_go_downward():
+    mods, edges = graph()
+    wrong = []
+    for a, targets in edges.items():
+        la = layer(a)
+        for b in sorted(targets):
+            lb = layer(b)
+            if b == "gpdwarp" and a != "gpdwarp":
+                ok = False  # the facade is the top: nothing below imports it
+            elif la == RENDER:
+                ok = lb == RENDER
+            elif lb == RENDER:
+                ok = la in ("studies", "top")
+            else:
+                ok = RANKS[lb] <= RANKS[la]
+            if not ok:
+                wrong.append(f"{mods[a].relative_to(ROOT)} ({la}) imports {mods[b].relative_to(ROOT)} ({lb})")
+    assert not wrong, "upward imports:\n" + "\n".join(wrong)
+
+
+def test_no_import_cycles():
+    mods, edges = graph()
+    # a package imports its own submodules (registration, facades): that edge is not a cycle
+    # with a submodule importing a sibling through the package path
+    edges = {a: {b for b in t if not b.startswith(a + ".")} for a, t in edges.items()}
+    state, stack, cycles = {}, [], []
+
+    def visit(n):
+        state[n] = 1
+        stack.append(n)
+        for m in sorted(edges[n]):
+            if state.get(m) == 1:
+                cycle = stack[stack.index(m):] + [m]
+                cycles.append(" -> ".join(str(mods[c].relative_to(ROOT)) for c in cycle))
+            elif m not in state:
+                visit(m)
+        stack.pop()
+        state[n] = 2
+
+    for n in sorted(edges):
+        if n not in state:
+            visit(n)
+    assert not cycles, "import cycles:\n" + "\n".join(cycles)
+
+
+def test_the_checker_sees_an_upward_import_and_a_cycle(tmp_path):
+    """The two rules above can fail: a core module importing run, and two modules importing each other."""
+    known = {"gpdwarp.core.model", "gpdwarp.run.runner", "gpdwarp.core.state"}
+    up = tmp_path / "model.py"
+    up.write_text("def f():\n    from gpdwarp.run.runner import Run\n")
+    assert imports(up, "gpdwarp.core.model", known) == {"gpdwarp.run.runner"}
+    assert RANKS[layer("gpdwarp.run.runner")] > RANKS[layer("gpdwarp.core.model")]
+    a = tmp_path / "state.py"
+    a.write_text("from gpdwarp.core import model\n")
+    b = tmp_path / "model2.py"
+    b.write_text("import gpdwarp.core.state as s\n")
+    assert imports(a, "gpdwarp.core.state", known) == {"gpdwarp.core.model"}
+    assert imports(b, "gpdwarp.core.model", known) == {"gpdwarp.core.state"}
