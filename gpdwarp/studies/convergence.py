@@ -31,6 +31,15 @@ def peak_spread(rows, key: str) -> float | None:
     return max(peaks) / min(peaks) - 1.0 if len(peaks) == len(SPREAD_RESOLUTIONS_MM) else None
 
 
+# The ucs fracture runs of each resolution: (key, damage law, strength scaling). The paper's law
+# and draw, its law with the weakest-link draw, and the pair law with it (the combination whose
+# peak converges: docs/speed-vs-error.md).
+FRACTURE_VARIANTS = (("particle", "particle", "none"), ("particle_volume", "particle", "volume"),
+                     ("pair_volume", "pair", "volume"))
+VARIANT_LABELS = {"particle": "particle law, per-particle draw", "particle_volume": "particle law, volume-scaled",
+                  "pair_volume": "pair law, volume-scaled"}
+
+
 def run_convergence(out: Path, resolutions=RESOLUTIONS, device="cpu", quiet=False) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     rows, previous = [], {}
@@ -39,11 +48,13 @@ def run_convergence(out: Path, resolutions=RESOLUTIONS, device="cpu", quiet=Fals
         t0 = time.perf_counter()
         wave = bar_wave_speed(dx, length=0.30, section=0.012, width=0.020, device=device)
         wave_seconds = time.perf_counter() - t0
-        frac = Run(UCS({"dx": dx, "speed": 2.0, "omega": 20.0, "seed": 1}), None, device=device, quiet=True).execute()
-        scaled = Run(UCS({"dx": dx, "speed": 2.0, "omega": 20.0, "seed": 1, "strength_scaling": "volume"}), None,
-                     device=device, quiet=True).execute()
-        peaks = {"none": frac["peak_stress"], "volume": scaled["peak_stress"]}
-        change = {k: None if k not in previous else v / previous[k] - 1.0 for k, v in peaks.items()}
+        runs = {}
+        for key, law, scaling in FRACTURE_VARIANTS:
+            params = {"dx": dx, "speed": 2.0, "omega": 20.0, "seed": 1, "damage_law": law}
+            if scaling != "none":
+                params["strength_scaling"] = scaling
+            runs[key] = Run(UCS(params), None, device=device, quiet=True).execute()
+        frac = runs["particle"]
         row = {
             "dx_mm": dx * 1e3,
             "particles": frac["particles"],
@@ -54,21 +65,22 @@ def run_convergence(out: Path, resolutions=RESOLUTIONS, device="cpu", quiet=Fals
             "youngs_modulus_error": elastic["youngs_modulus_error"],
             "poisson_ratio_error": elastic["poisson_ratio_error"],
             "wave_speed_error": wave["error"],
-            "peak_stress_mpa": peaks["none"] / 1e6,
-            "peak_change_from_previous": change["none"],
-            "damaged_fraction": frac["damaged_fraction"],
-            "weibull_scale_volume_mpa": scaled["weibull_scale"] / 1e6,
-            "peak_stress_volume_mpa": peaks["volume"] / 1e6,
-            "peak_change_volume": change["volume"],
-            "damaged_fraction_volume": scaled["damaged_fraction"],
-            "volume_run_wall_seconds": scaled["wall_seconds"],
+            "weibull_scale_volume_mpa": runs["particle_volume"]["weibull_scale"] / 1e6,
         }
-        previous = peaks
+        for key, out_run in runs.items():
+            peak = out_run["peak_stress"]
+            row[f"peak_stress_{key}_mpa"] = peak / 1e6
+            row[f"peak_change_{key}"] = None if key not in previous else peak / previous[key] - 1.0
+            row[f"damaged_fraction_{key}"] = out_run["damaged_fraction"]
+            row[f"wall_seconds_{key}"] = out_run["wall_seconds"]
+        row["broken_pair_fraction_pair_volume"] = runs["pair_volume"].get("broken_pair_fraction")
+        previous = {key: r["peak_stress"] for key, r in runs.items()}
         rows.append(row)
         if not quiet:
+            peaks = ", ".join(f"{key} {row[f'peak_stress_{key}_mpa']:.1f}" for key in runs)
             print(f"  dx {dx * 1e3:g} mm: E {row['youngs_modulus_error']:+.2%}, c0 {row['wave_speed_error']:+.2%}, "
-                  f"peak {row['peak_stress_mpa']:.1f} MPa (volume-scaled {row['peak_stress_volume_mpa']:.1f}), "
-                  f"{row['wall_seconds'] + row['volume_run_wall_seconds']:.0f} s", flush=True)
+                  f"peak (MPa) {peaks}, {elastic['wall_seconds'] + wave_seconds + sum(r['wall_seconds'] for r in runs.values()):.0f} s",
+                  flush=True)
     with open(out / "speed-vs-error.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
@@ -81,26 +93,26 @@ def run_convergence(out: Path, resolutions=RESOLUTIONS, device="cpu", quiet=Fals
 def markdown(rows) -> str:
     lines = ["# Speed against error", "",
              "Made by `gpdwarp study convergence --out runs/convergence` on the machine described in "
-             "docs/benchmarks.md. Errors against the analytic E = 32 GPa and c_0 = 3475 m/s; the ucs run is "
-             "2 m/s, omega 20, seed 1, with the paper's per-particle Weibull draw (strength_scaling none) and "
-             "with the volume-scaled draw (strength_scaling volume, V_0 = (1.2 mm)^3).", "",
+             "docs/benchmarks.md. Errors against the analytic E = 32 GPa and c_0 = 3475 m/s; the ucs runs are "
+             "2 m/s, omega 20, seed 1: the particle law (the default) with the paper's per-particle Weibull draw "
+             "(strength_scaling none) and with the volume-scaled draw (strength_scaling volume, V_0 = (1.2 mm)^3), "
+             "and the pair law with the volume-scaled draw.", "",
              "| dx (mm) | particles | steps (ucs / elastic) | wall s (first three) | ucs particle-steps/s | E error | nu error | "
-             "c_0 error | ucs peak, per particle (MPa) | change | Weibull scale, volume (MPa) | ucs peak, volume (MPa) | change |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "c_0 error | " + " | ".join(f"peak, {VARIANT_LABELS[k]} (MPa) | change" for k, _, _ in FRACTURE_VARIANTS) + " |",
+             "|---|---|---|---|---|---|---|---|" + "---|---|" * len(FRACTURE_VARIANTS)]
 
     def pct(v):
         return "-" if v is None else f"{v:+.1%}"
 
     for r in rows:
+        peaks = " | ".join(f"{r[f'peak_stress_{k}_mpa']:.1f} | {pct(r[f'peak_change_{k}'])}" for k, _, _ in FRACTURE_VARIANTS)
         lines.append(f"| {r['dx_mm']:g} | {r['particles']} | {r['ucs_steps']} / {r['elastic_steps']} | {r['wall_seconds']:.0f} | "
                      f"{r['ucs_particle_steps_per_second'] / 1e6:.2f} M | {r['youngs_modulus_error']:+.2%} | "
-                     f"{r['poisson_ratio_error']:+.2%} | {r['wave_speed_error']:+.2%} | {r['peak_stress_mpa']:.1f} | "
-                     f"{pct(r['peak_change_from_previous'])} | {r['weibull_scale_volume_mpa']:.1f} | "
-                     f"{r['peak_stress_volume_mpa']:.1f} | {pct(r['peak_change_volume'])} |")
-    spreads = {k: peak_spread(rows, key) for k, key in (("none", "peak_stress_mpa"), ("volume", "peak_stress_volume_mpa"))}
+                     f"{r['poisson_ratio_error']:+.2%} | {r['wave_speed_error']:+.2%} | {peaks} |")
+    spreads = {k: peak_spread(rows, f"peak_stress_{k}_mpa") for k, _, _ in FRACTURE_VARIANTS}
     if all(v is not None for v in spreads.values()):
         lines += ["", f"Peak spread over dx = {', '.join(f'{d:g}' for d in SPREAD_RESOLUTIONS_MM)} mm (max / min - 1): "
-                  f"per-particle draw {spreads['none']:.1%}, volume-scaled draw {spreads['volume']:.1%}."]
+                  + "; ".join(f"{VARIANT_LABELS[k]} {v:.1%}" for k, v in spreads.items()) + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -114,12 +126,10 @@ def plot(rows, path: Path) -> None:
     wall = [r["wall_seconds"] for r in rows]
     ax.loglog(wall, [abs(r["youngs_modulus_error"]) for r in rows], "o-", label="|E error| (ucs-elastic)")
     ax.loglog(wall, [abs(r["wave_speed_error"]) for r in rows], "s-", label="|c_0 error| (bar wave)")
-    changes = [(w, abs(r["peak_change_from_previous"])) for w, r in zip(wall, rows) if r["peak_change_from_previous"] is not None]
-    if changes:
-        ax.loglog(*zip(*changes), "^-", label="|peak change| (ucs, vs coarser)")
-    scaled = [(w, abs(r["peak_change_volume"])) for w, r in zip(wall, rows) if r.get("peak_change_volume") is not None]
-    if scaled:
-        ax.loglog(*zip(*scaled), "v--", label="|peak change| (ucs, volume-scaled draw)")
+    for (key, _, _), marker in zip(FRACTURE_VARIANTS, ("^-", "v--", "d:")):
+        changes = [(w, abs(r[f"peak_change_{key}"])) for w, r in zip(wall, rows) if r[f"peak_change_{key}"] is not None]
+        if changes:
+            ax.loglog(*zip(*changes), marker, label=f"|ucs peak change| vs coarser ({VARIANT_LABELS[key]})")
     for w, r in zip(wall, rows):
         ax.annotate(f"{r['dx_mm']:g} mm", (w, abs(r["wave_speed_error"])), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set_xlabel("wall time on this machine [s]")
