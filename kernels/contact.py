@@ -6,6 +6,12 @@ p_k(t) = p0_k + v_k s_k(t), where s(t) ramps the speed up linearly over ramp_tim
 overlaps the plane by g = r - (x - p) . n; the plane pushes it with the penalty force
 f = k g n (normal only: free slip), k = penalty_factor E dx. The plane receives -f: the
 per-particle normal forces are kept so that the reaction is summed in a fixed order.
+
+A plane may instead be the end of an elastic bar (a split Hopkinson bar, gpdwarp/parts/shpb.py):
+its travel s along n is then state (State.plane_travel, plane_speed), advanced each step by
+update_bar_planes from the 1D characteristics of the bar (impedance Z = rho c A):
+incident bar end ds/dt = 2 v_i(t) - F / Z, transmitted bar end ds/dt = -F / Z, F the plane's
+total normal force on the specimen and v_i the incident wave's particle velocity.
 """
 
 import warp as wp
@@ -33,6 +39,111 @@ def ramped_speed(t: float, ramp_time: float):
     return wp.max(t, 0.0) / ramp_time
 
 
+# plane modes (Model.plane_mode): a prescribed motion, or the end of an incident or transmitted bar
+PLANE_PRESCRIBED = 0
+PLANE_INCIDENT_BAR = 1
+PLANE_TRANSMITTED_BAR = 2
+
+
+@wp.func
+def incident_pulse(t: float, pulse: wp.vec3):
+    """Particle velocity [m/s] of the incident wave at the bar end: a trapezoid of amplitude
+    pulse[0] rising linearly over pulse[1] [s] and falling over the same at the end of its
+    duration pulse[2] [s] (a triangle when the duration is shorter than two rises); 0 outside."""
+    amplitude = pulse[0]
+    rise = pulse[1]
+    duration = pulse[2]
+    if t <= 0.0 or t >= duration:
+        return 0.0
+    if rise <= 0.0:
+        return amplitude
+    return amplitude * wp.min(1.0, wp.min(t / rise, (duration - t) / rise))
+
+
+@wp.kernel
+def update_bar_planes(
+    reference_position: wp.array[wp.vec3],
+    displacement: wp.array[wp.vec3],
+    plane_point: wp.array[wp.vec3],
+    plane_normal: wp.array[wp.vec3],
+    plane_mode: wp.array[wp.int32],
+    plane_impedance: wp.array[float],
+    plane_pulse: wp.array[wp.vec3],
+    candidate_offsets: wp.array[wp.int32],
+    candidate_index: wp.array[wp.int32],
+    particle_radius: float,
+    stiffness: float,
+    time: float,
+    dt: float,
+    travel_in: wp.array[float],
+    speed_in: wp.array[float],
+    # outputs
+    travel_out: wp.array[float],
+    speed_out: wp.array[float],
+):
+    """One thread per plane: the bar end's travel and speed at `time` (the end of the step).
+
+    The force is linear in the travel while the set of particles in contact holds:
+    F(s) = F0 + K (s - s0), F0 and K = stiffness x (particles in contact) at the new
+    displacements and a travel s0. The travel is advanced by the backward Euler rule,
+    s = s_in + dt ds/dt with ds/dt = a - F(s) / Z at the new time, solved for s exactly about s0;
+    two Newton passes, from s0 = s_in + dt ds/dt_in (the particles near the end move as far per
+    step as the contact's overlap: the set in contact is the predicted one's). Implicit and
+    L-stable, so stable without ringing for any penalty stiffness against any bar (an explicit
+    step would need dt < 2 Z / K = 0.2 dx / c_bar, below the solver's step; the trapezoidal rule
+    rings against a bar much softer than the specimen); first order in dt, whose 0.1 us is
+    small against any pulse. The particles summed are the plane's candidates (Model: those
+    within BAR_CONTACT_DEPTH of it at t = 0), in index order: the result does not depend on
+    threads, and the loop is a few hundred particles, not the specimen."""
+    k = wp.tid()
+    mode = plane_mode[k]
+    s_in = travel_in[k]
+    if mode == 0:
+        travel_out[k] = s_in
+        speed_out[k] = speed_in[k]
+        return
+    n = plane_normal[k]
+    p = plane_point[k]
+    z = plane_impedance[k]
+    drive = float(0.0)
+    if mode == 1:
+        drive = 2.0 * incident_pulse(time, plane_pulse[k])
+    s0 = s_in + dt * speed_in[k]
+    speed = speed_in[k]
+    for it in range(2):
+        force = float(0.0)
+        count = float(0.0)
+        for c in range(candidate_offsets[k], candidate_offsets[k + 1]):
+            i = candidate_index[c]
+            distance = wp.dot(reference_position[i] - p, n) + wp.dot(displacement[i], n) - s0
+            overlap = particle_radius - distance
+            if overlap > 0.0:
+                force += stiffness * overlap
+                count += 1.0
+        contact = stiffness * count
+        delta = (s_in - s0 + dt * (drive - force / z)) / (1.0 + dt * contact / z)
+        speed = drive - (force + contact * delta) / z
+        s0 = s0 + delta
+    travel_out[k] = s0
+    speed_out[k] = speed
+
+
+def launch_bar_planes(model, state_in, state_out, time, dt):
+    """Bar-end planes of `state_out` at `time` from `state_in` (nothing when the model has no bars)."""
+    if model.bar_count == 0:
+        return
+    wp.launch(
+        update_bar_planes,
+        dim=model.plane_count,
+        inputs=[model.particle_reference_position, state_out.particle_displacement, model.plane_point,
+                model.plane_normal, model.plane_mode, model.plane_impedance, model.plane_pulse,
+                model.bar_candidate_offsets, model.bar_candidate_index, model.particle_radius, model.plane_stiffness, float(time), float(dt),
+                state_in.plane_travel, state_in.plane_speed],
+        outputs=[state_out.plane_travel, state_out.plane_speed],
+        device=model.device,
+    )
+
+
 @wp.kernel
 def apply_plane_contact(
     reference_position: wp.array[wp.vec3],
@@ -41,6 +152,10 @@ def apply_plane_contact(
     plane_normal: wp.array[wp.vec3],
     plane_velocity: wp.array[wp.vec3],
     plane_ramp_time: wp.array[float],
+    plane_mode: wp.array[wp.int32],
+    plane_travel: wp.array[float],
+    plane_speed: wp.array[float],
+    plane_speed_previous: wp.array[float],
     particle_radius: float,
     stiffness: float,
     time: float,
@@ -67,14 +182,21 @@ def apply_plane_contact(
         n = plane_normal[k]
         # distance from the plane summed from small terms: forming x = X + u first would
         # round the position to ~1e-9 m, a 1 N force noise at the penalty stiffness
-        travel = ramped_travel(time, plane_ramp_time[k])
-        distance = wp.dot(X - plane_point[k], n) + wp.dot(u, n) - travel * wp.dot(plane_velocity[k], n)
+        distance = float(0.0)
+        speed = float(0.0)
+        if plane_mode[k] == 0:
+            travel = ramped_travel(time, plane_ramp_time[k])
+            distance = wp.dot(X - plane_point[k], n) + wp.dot(u, n) - travel * wp.dot(plane_velocity[k], n)
+            speed = wp.dot(plane_velocity[k], n) * ramped_speed(t_mid, plane_ramp_time[k])
+        else:
+            # a bar end: its travel along n is state (update_bar_planes), speed at mid-step
+            distance = wp.dot(X - plane_point[k], n) + wp.dot(u, n) - plane_travel[k]
+            speed = 0.5 * (plane_speed[k] + plane_speed_previous[k])
         overlap = particle_radius - distance
         fn = float(0.0)
         if overlap > 0.0:
             fn = stiffness * overlap
             f += fn * n
-        speed = wp.dot(plane_velocity[k], n) * ramped_speed(t_mid, plane_ramp_time[k])
         work += 0.5 * (fn + plane_force_previous[i, k]) * speed * dt
         plane_force[i, k] = fn
     force[i] = f
@@ -95,6 +217,10 @@ def launch_plane_contact(model, state, time, dt, previous=None):
             model.plane_normal,
             model.plane_velocity,
             model.plane_ramp_time,
+            model.plane_mode,
+            state.plane_travel,
+            state.plane_speed,
+            (previous if previous is not None else state).plane_speed,
             model.particle_radius,
             model.plane_stiffness,
             float(time),

@@ -8,11 +8,14 @@ What a failure does is `damage_law`'s: particle (the default), pair or phasefiel
 """
 
 from gpdwarp.parts.fracture import FractureProbe, summarize_fracture
+import numpy as np
+
 from gpdwarp.core.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
 from gpdwarp.core.material import Material
 from gpdwarp.core.params import Param
 from gpdwarp.run.scene import Scene, placement_of, placement_params, register
 from gpdwarp.core.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
+from gpdwarp.parts.shpb import DEFAULT_INCIDENT_BAR, DEFAULT_TRANSMITTED_BAR, Pulse, default_rise, force_balance, prism_between_bars
 from gpdwarp.parts.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
 
 SIZE = PAPER_PRISM
@@ -53,6 +56,14 @@ class UCS(Scene):
         "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),
         "ramp_time": Param(None, "s", "platen speed ramp from rest; none = twice the expected time to the peak, "
                            "within 17-30 us (docs/fracture.md)", low=0.0, high=1.0e-2, optional=True),
+        "loading": Param("platen", "", "platen: rigid platens at `speed`; shpb: split Hopkinson bars, the striker "
+                         "at `speed` (gpdwarp/parts/shpb.py)", kind=str, choices=("platen", "shpb")),
+        "striker_length": Param(None, "m", "shpb: striker length; none = a pulse of twice the rise plus the expected "
+                                "time to the peak", low=0.01, high=10.0, optional=True),
+        "pulse_rise": Param(None, "s", "shpb: rise of the shaped incident pulse; none = 4 transits of the prism "
+                            "before 30% of it (gpdwarp/parts/shpb.py)", low=0.0, high=1.0e-2, optional=True),
+        "bar_diameter": Param(DEFAULT_INCIDENT_BAR.diameter, "m", "shpb: diameter of the steel bars and striker",
+                              low=0.005, high=0.5),
         **placement_params("y"),
     }
 
@@ -69,6 +80,8 @@ class UCS(Scene):
 
     @property
     def duration(self):
+        if self.p["loading"] == "shpb":  # the striker's speed is reached at the end of the pulse's rise
+            return self.p["strain_cap"] * SIZE[1] / self.p["speed"] + self.shpb()[2].rise
         return self.p["strain_cap"] * SIZE[1] / self.p["speed"] + 0.5 * self.ramp_time
 
     @property
@@ -83,9 +96,28 @@ class UCS(Scene):
     def frame_interval(self):
         return self._peak_time_estimate / 8.0
 
+    def shpb(self):
+        """(incident bar, transmitted bar, pulse) of loading = shpb: striker of the bars' steel at `speed`."""
+        from dataclasses import replace
+
+        p = self.p
+        incident = replace(DEFAULT_INCIDENT_BAR, diameter=p["bar_diameter"])
+        transmitted = replace(DEFAULT_TRANSMITTED_BAR, diameter=p["bar_diameter"])
+        rise = p["pulse_rise"] if p["pulse_rise"] is not None else default_rise(SIZE[1], Material())
+        length = p["striker_length"]
+        if length is None:
+            # the pulse lasts twice what the specimen needs to reach the expected peak strain
+            length = 0.5 * incident.wave_speed * 2.0 * (rise + self._peak_time_estimate)
+        return incident, transmitted, Pulse.from_striker(p["speed"], length, incident, rise)
+
     def build(self, device):
-        builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.ramp_time,
-                                                               placement=placement_of(self.p, "y"))
+        if self.p["loading"] == "shpb":
+            incident, transmitted, pulse = self.shpb()
+            builder, positions, self.probe = prism_between_bars(SIZE, self.p["dx"], pulse, incident, transmitted,
+                                                                placement=placement_of(self.p, "y"))
+        else:
+            builder, positions, self.probe = prism_between_platens(SIZE, self.p["dx"], self.p["speed"], self.ramp_time,
+                                                                   placement=placement_of(self.p, "y"))
         self.weibull_scale = weibull_scale(builder.material.sigma_c, self.p["omega"], self.p["strength_scaling"] or "none",
                                            self.p["dx"] ** 3, builder.material.weibull_reference_volume)
         sigma_c = weibull_strength(builder.particle_count, self.p["omega"], self.weibull_scale, self.p["seed"])
@@ -125,6 +157,18 @@ class UCS(Scene):
         out["seed"] = self.p["seed"]
         out["weibull_scale"] = self.weibull_scale
         out["ramp_time"] = ramp
+        out["loading"] = self.p["loading"]
+        if self.p["loading"] == "shpb":
+            incident, transmitted, pulse = self.shpb()
+            k = int(np.argmax([r["compressive_stress"] for r in history])) if history else None
+            out.update({"striker_speed": self.p["speed"], "striker_length": 0.5 * incident.wave_speed * pulse.duration,
+                        "pulse_rise": pulse.rise, "incident_amplitude_strain": pulse.amplitude / incident.wave_speed,
+                        "bar_impedance": incident.impedance, **force_balance(history, k)})
+            if k is not None:
+                row = history[k]
+                out["platen_speed_at_peak"] = row["incident_end_velocity"] + row["transmitted_end_velocity"]
+                out["strain_rate_at_peak"] = row["three_wave_strain_rate"]
+                out["three_wave_stress_at_peak"] = row["three_wave_stress"]
         return out
 
     def fragment_ids(self, model, host):

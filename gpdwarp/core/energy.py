@@ -100,8 +100,11 @@ class EnergyLedger:
     time integration (it shrinks with dt) and the host-side particle-contact estimate.
 
     energy_balance_error = (tracked - initial - external work - re-forming energy)
-    / (initial + external work), positive when the scheme created energy. It is 0 while nothing
-    has been put in.
+    / max over the run so far of (initial + external work), positive when the scheme created
+    energy. It is 0 while nothing has been put in. The maximum, not the present value: a split
+    Hopkinson bar takes back what it put in as the specimen unloads into it, and the error of
+    a nearly empty ledger would be divided by nearly nothing; under platens and pins the work
+    only grows, and the two are the same.
     """
 
     def __init__(self, model, reference_bonded: bool = False):
@@ -109,6 +112,7 @@ class EnergyLedger:
         self.reference_bonded = reference_bonded
         self.initial_energy: float | None = None
         self.supplied = 0.0  # initial energy + external work at the last measure [J]
+        self.supplied_max = 0.0  # its largest value so far [J]
         self.records = 0
         self.pair_contact = 0.0
         self._pairs = None
@@ -135,6 +139,7 @@ class EnergyLedger:
         if self.initial_energy is None:
             self.initial_energy = tracked - energy["external_work"] - reform
         supplied = self.supplied = self.initial_energy + energy["external_work"]
+        self.supplied_max = max(self.supplied_max, supplied)
         excess = tracked - supplied - reform
         return {
             "reform_energy": reform,
@@ -142,15 +147,17 @@ class EnergyLedger:
             "particle_contact_energy": pair_contact,
             "cylinder_contact_energy": cylinder_contact,
             "energy_excess": excess,
-            "energy_balance_error": excess / supplied if supplied > 0.0 else 0.0,
+            "energy_balance_error": excess / self.supplied_max if self.supplied_max > 0.0 else 0.0,
         }
 
     def state_dict(self) -> tuple[dict, dict]:
         """(JSON scalars, arrays) for a checkpoint; every per-particle term lives in the State."""
-        scalars = {"initial_energy": self.initial_energy, "records": self.records, "pair_contact": self.pair_contact}
+        scalars = {"initial_energy": self.initial_energy, "records": self.records, "pair_contact": self.pair_contact,
+                   "supplied_max": self.supplied_max}
         return scalars, {}
 
     def load_state_dict(self, scalars: dict, arrays: dict) -> None:
         self.initial_energy = scalars["initial_energy"]
         self.records = int(scalars["records"])
         self.pair_contact = float(scalars["pair_contact"])
+        self.supplied_max = float(scalars.get("supplied_max", 0.0))

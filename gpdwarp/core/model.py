@@ -23,6 +23,10 @@ PLANE_PENALTY_FACTOR = 10.0
 # may touch ~12 others; sqrt(12) c_0 / dx is still stable under the CFL step.
 CONTACT_DISTANCE_RATIO = 0.8
 CONTACT_PENALTY_FACTOR = 1.0
+# A bar-end plane's update (kernels/contact.py update_bar_planes) sums the contact forces of the
+# particles within this many dx of it at t = 0: the specimen's end layers, which the ucs scene
+# keeps from failing; a particle from deeper inside would have to cross them to reach the bar.
+BAR_CONTACT_DEPTH = 3.0
 
 
 @dataclass
@@ -34,6 +38,8 @@ class Plane:
     normal: tuple
     velocity: tuple = (0.0, 0.0, 0.0)
     ramp_time: float = 0.0
+    # the end of a bar (BarEnd) instead of a prescribed motion: velocity and ramp_time unused
+    bar: "BarEnd | None" = None
 
     def travel(self, time: float) -> float:
         """Distance factor s(t) of kernels/contact.py ramped_travel, host side."""
@@ -48,6 +54,23 @@ class Plane:
     def speed_factor(self, time: float) -> float:
         tr = self.ramp_time
         return 1.0 if tr <= 0.0 or time >= tr else time / tr
+
+
+@dataclass
+class BarEnd:
+    """A plane that is the end of a 1D elastic bar (gpdwarp/parts/shpb.py): `kind` 'incident'
+    (driven by the incident pulse, trapezoid of `amplitude` [m/s], `rise` [s], `duration` [s],
+    kernels/contact.py incident_pulse) or 'transmitted', with the bar's impedance rho c A [N s/m]."""
+
+    kind: str
+    impedance: float
+    amplitude: float = 0.0
+    rise: float = 0.0
+    duration: float = 0.0
+
+    @property
+    def mode(self) -> int:
+        return {"incident": 1, "transmitted": 2}[self.kind]
 
 
 @dataclass
@@ -243,9 +266,25 @@ class Model:
         self.plane_normal = wp.array(np.array([p.normal for p in rows], np.float32), dtype=wp.vec3, device=d)
         self.plane_velocity = wp.array(np.array([p.velocity for p in rows], np.float32), dtype=wp.vec3, device=d)
         self.plane_ramp_time = wp.array(np.array([p.ramp_time for p in rows], np.float32), dtype=float, device=d)
+        bars = [p.bar for p in rows]
+        self.bar_count = sum(b is not None for b in bars[: self.plane_count])
+        self.plane_mode = wp.array(np.array([0 if b is None else b.mode for b in bars], np.int32), dtype=wp.int32, device=d)
+        self.plane_impedance = wp.array(np.array([1.0 if b is None else b.impedance for b in bars], np.float32),
+                                        dtype=float, device=d)
+        self.plane_pulse = wp.array(np.array([(0.0, 0.0, 0.0) if b is None else (b.amplitude, b.rise, b.duration)
+                                              for b in bars], np.float32), dtype=wp.vec3, device=d)
         self.plane_stiffness = PLANE_PENALTY_FACTOR * material.youngs_modulus * self.dx
         self.contact_distance = CONTACT_DISTANCE_RATIO * self.dx
         self.contact_stiffness = CONTACT_PENALTY_FACTOR * material.youngs_modulus * self.dx
+        # bar planes' candidate particles (BAR_CONTACT_DEPTH), CSR by plane
+        offsets, index = [0], []
+        for k, plane in enumerate(rows):
+            if k < self.plane_count and plane.bar is not None:
+                gap = (positions - np.asarray(plane.point)) @ np.asarray(plane.normal)
+                index.extend(np.flatnonzero(gap < BAR_CONTACT_DEPTH * self.dx).tolist())
+            offsets.append(len(index))
+        self.bar_candidate_offsets = wp.array(np.array(offsets, np.int32), dtype=wp.int32, device=d)
+        self.bar_candidate_index = wp.array(np.array(index or [0], np.int32), dtype=wp.int32, device=d)
 
         self.cylinders = list(cylinders)
         self.cylinder_count = len(self.cylinders)

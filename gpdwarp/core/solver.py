@@ -262,6 +262,7 @@ class GPDSolver:
         self._damage_and_stress(state_in, state_out, t_new, dt)
         force_kernels.launch_forces(m, self, state_out, state_out.particle_force)
         wp.copy(state_out.particle_external_work, state_in.particle_external_work)
+        contact_kernels.launch_bar_planes(m, state_in, state_out, t_new, dt)
         contact_kernels.launch_plane_contact(m, state_out, t_new, dt, previous=state_in)
         contact_kernels.launch_cylinder_contact(m, state_out, t_new, dt)
         if self.contact_enabled and not self.contact_active and (state_in.step + 1) % CONTACT_CHECK_INTERVAL == 0:

@@ -28,6 +28,8 @@ class State:
             correction matrix was re-formed over fewer pairs (a neighbour released or a pair cut)
             at fixed displacement; numerical, no force did work for it. float, cumulative.
         plane_force: normal force [N] of plane k on particle i, shape [particle_count, plane_count].
+        plane_travel, plane_speed: travel [m] along its normal and speed [m/s] of a bar-end plane
+            (shape [plane_count]; zero for planes with a prescribed motion).
         cylinder_force: force [N] (normal and friction) of rigid cylinder k on particle i, vec3,
             shape [particle_count, cylinder_count]; its work goes into particle_external_work.
         time [s], step: host scalars.
@@ -49,6 +51,9 @@ class State:
         self.particle_reform_energy = wp.zeros(n, dtype=float, device=device)
         self.particle_damage_dissipation = wp.zeros(n, dtype=float, device=device)
         self.plane_force = wp.zeros((n, max(plane_count, 1)), dtype=float, device=device)
+        # bar-end planes (kernels/contact.py update_bar_planes): travel [m] along the normal and speed [m/s]
+        self.plane_travel = wp.zeros(max(plane_count, 1), dtype=float, device=device)
+        self.plane_speed = wp.zeros(max(plane_count, 1), dtype=float, device=device)
         # no per-particle storage for a kind of rigid body the model does not have
         self.cylinder_force = wp.zeros((n if cylinder_count else 1, max(cylinder_count, 1)), dtype=wp.vec3, device=device)
         self.time = 0.0
@@ -72,6 +77,8 @@ class State:
         "particle_damage_dissipation",
         "plane_force",
         "cylinder_force",
+        "plane_travel",
+        "plane_speed",
     )
 
     def assign(self, other: "State") -> None:

@@ -409,12 +409,13 @@ class Run:
                 history_rec.close()
         summary = {"status": "completed", "stopped": stopped, "error": None}
         summary.update(self.run_figures())
-        # range over the rows once 1% of the final energy is in: before, the ratio of two tiny
-        # numbers reflects the first-order work sum at first contact, not the run
+        # range over the rows from the first at which 1% of the largest energy is in: before, the
+        # ratio of two tiny numbers reflects the first-order work sum at first contact, not the run
+        # (under platens the work only grows and the largest is the final; a bar takes it back)
         initial = self.ledger.initial_energy or 0.0
         supplied = np.array([initial + r["external_work"] for r in self.history])
-        loaded = [r["energy_balance_error"] for r, s in zip(self.history, supplied, strict=True)
-                  if s >= 0.01 * supplied[-1]]
+        first = int(np.argmax(supplied >= 0.01 * supplied.max())) if len(supplied) else 0
+        loaded = [r["energy_balance_error"] for r in self.history[first:]]
         summary.update(
             energy_balance_error=self.history[-1]["energy_balance_error"],
             energy_balance_error_min=min(loaded, default=0.0),

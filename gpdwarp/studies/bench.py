@@ -167,6 +167,14 @@ class SizeBench:
         apply_bench_strain(placed_model, qa, placement_of(placed_scene.p, "y"))
         placed.update_forces(qa)
         placed.contact_active = True
+        # the same scene between split Hopkinson bars (the bar ends' update each step)
+        bar_scene = UCS({"dx": dx, "loading": "shpb"})
+        bar_model, _ = bar_scene.build(device)
+        barred = GPDSolver(bar_model, damage=True, damage_law="particle", threads=threads)
+        ba, bb = bar_model.state(), bar_model.state()
+        apply_bench_strain(bar_model, ba)
+        barred.update_forces(ba)
+        barred.contact_active = True
         t_new = a.time + dt
         times = {}
         times["neighbour_build"] = _timeit(
@@ -195,6 +203,7 @@ class SizeBench:
         self.goal_timings = {
             "fracture_step": lambda: fracture.step(a, b, dt),
             "placed_fracture_step": lambda: placed.step(qa, qb, dt),
+            "shpb_fracture_step": lambda: barred.step(ba, bb, dt),
             "pair_law_step": lambda: pair.step(pa, pb, dt),
             "phase_field_step": lambda: phase.step(fa, fb, dt),
             "elastic_step": lambda: elastic.step(a, b, dt),
@@ -248,6 +257,7 @@ class SizeBench:
             "pair_law_over_particle_law_step": times["pair_law_step"] / times["fracture_step"],
             "phase_field_over_particle_law_step": times["phase_field_step"] / times["fracture_step"],
             "placed_over_origin_step": times["placed_fracture_step"] / times["fracture_step"],
+            "shpb_over_platen_step": times["shpb_fracture_step"] / times["fracture_step"],
             # the twin map of the pairs lives on the model once the pair law asked for it: the particle law's
             # figure leaves it out
             "bytes_per_particle": (array_bytes(model, self.a, self.b, self.fracture, points=n)
@@ -326,7 +336,8 @@ def format_report(report: dict) -> str:
                 f"= {r['pair_law_over_particle_law_step']:.2f} x the particle law's "
                 f"({r['pair_law_bytes_per_particle']:.0f} bytes/particle), phase-field step "
                 f"{r['phase_field_over_particle_law_step']:.2f} x; placed at (5, -3, 7) m and turned onto z "
-                f"{r['placed_over_origin_step']:.2f} x at the origin")
+                f"{r['placed_over_origin_step']:.2f} x at the origin; between SHPB bars "
+                f"{r['shpb_over_platen_step']:.2f} x between platens")
         if "speedup_over_numpy" in r:
             text += f"; NumPy reference {r['numpy_elastic_step_seconds'] * 1e3:.0f} ms/step, speed-up {r['speedup_over_numpy']:.1f}x"
         lines.append(text)

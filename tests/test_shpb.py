@@ -1,0 +1,103 @@
+"""Split Hopkinson bars (gpdwarp/parts/shpb.py, kernels/contact.py update_bar_planes) against the
+exact 1D answers, and the ucs prism between the bars.
+
+Each case: a 20 x 60 x 20 mm rock prism at dx = 2 mm (3000 particles) between an incident and a
+transmitted bar, a trapezoidal incident pulse of 1 m/s rising over 20 us, 60 us simulated (the
+plateau from 20 us on). The 1D answers hold exactly for the bars; what the tests measure is the
+coupling of the bar ends to a 3D particle specimen through the penalty contact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gpdwarp.core.material import Material
+from gpdwarp.core.solver import GPDSolver
+from gpdwarp.parts.shpb import Bar, Pulse, prism_between_bars
+
+SIZE, DX = (0.020, 0.060, 0.020), 0.002
+PULSE = Pulse(1.0, 20.0e-6, 200.0e-6)
+PLATEAU = (25.0e-6, 60.0e-6)  # after the rise and the contact's first transient
+ROCK_BAR = Bar(youngs_modulus=Material().youngs_modulus, density=Material().density,
+               diameter=2.0 * np.sqrt(SIZE[0] * SIZE[2] / np.pi))  # the prism's impedance
+
+
+def run_bars(bar: Bar, material: Material | None = None, gap: float = 0.0, dt: float | None = None):
+    """History rows of the SHPB probe every 10 steps over 60 us."""
+    builder, _, probe = prism_between_bars(SIZE, DX, PULSE, incident=bar, transmitted=bar, material=material)
+    if gap:
+        top = next(p for p in builder.planes if p.name == "top")
+        top.point = tuple(np.asarray(top.point) + [0.0, gap, 0.0])
+    model = builder.finalize("cpu")
+    solver = GPDSolver(model, damage=False)
+    dt = dt or solver.stable_time_step()
+    a, b = model.state(), model.state()
+    rows = []
+    for k in range(int(60.0e-6 / dt)):
+        solver.step(a, b, dt)
+        a, b = b, a
+        if k % 10 == 0:
+            rows.append({**probe.measure(model, a.numpy(), a.time), "time": a.time})
+    return rows
+
+
+def plateau(rows):
+    return [r for r in rows if PLATEAU[0] <= r["time"] <= PLATEAU[1]]
+
+
+def test_free_end_doubles_the_velocity_and_reflects_the_incident_wave_as_tension():
+    """The incident bar's end 10 mm off the specimen (no contact within the pulse's travel):
+    v = 2 v_i and eps_r = -eps_i (tensile), to float32 rounding (1e-5)."""
+    rows = run_bars(Bar(), gap=0.010)
+    for r in rows:
+        vi = float(PULSE.velocity(r["time"]))
+        assert r["front_force"] == 0.0
+        assert r["incident_end_velocity"] == pytest.approx(2.0 * vi, rel=1e-5, abs=1e-9)
+        assert r["reflected_strain"] == pytest.approx(-r["incident_strain"], rel=1e-5, abs=1e-12)
+    assert max(r["reflected_strain"] for r in rows) > 1.9e-4  # the plateau was reached: 1 m/s / 5064 m/s
+
+
+def test_fixed_end_doubles_the_force():
+    """A specimen 10^6 times denser than rock hardly moves (its acceleration under the bar force
+    is 1e-6 of rock's): the bar end is fixed, F = 2 Z v_i and eps_r = eps_i. Within 1% on the
+    plateau (measured 0.12%: the heavy prism still moves at 0.2% of v_i)."""
+    heavy = replace(Material(), density=Material().density * 1.0e6)
+    rows = plateau(run_bars(Bar(), material=heavy, dt=1.6e-7))
+    for r in rows:
+        two_z_vi = 2.0 * Bar().impedance * float(PULSE.velocity(r["time"]))
+        assert r["front_force"] == pytest.approx(two_z_vi, rel=0.01)
+        assert r["reflected_strain"] == pytest.approx(r["incident_strain"], rel=0.01)
+        assert abs(r["incident_end_velocity"]) < 0.01 * float(PULSE.velocity(r["time"]))
+
+
+def test_specimen_of_the_bars_impedance_reflects_nothing():
+    """Rock bars of the prism's own section: the prism continues the bar, the reflected wave is
+    below 1% of the incident on the plateau (measured 0.3-0.9%: the 3D prism's lateral inertia and
+    the contact's compliance) and the transmitted wave is the incident one within 2% (measured
+    1.1-1.3%, once it has crossed the prism: 60 mm at 3475 m/s, 17 us after the front)."""
+    rows = plateau(run_bars(ROCK_BAR))
+    for r in rows:
+        assert abs(r["reflected_strain"]) < 0.01 * abs(r["incident_strain"])
+        if r["time"] >= PLATEAU[0] + 60.0e-3 / Material().bar_wave_speed:
+            assert r["transmitted_strain"] == pytest.approx(r["incident_strain"], rel=0.02)
+
+
+def test_ucs_between_bars_is_in_equilibrium_before_the_peak():
+    """`gpdwarp run ucs --set loading=shpb --set speed=10` (dx 2 mm, the default): from 30% of the
+    peak (1-wave) force to the peak, the forces on the two faces agree within 10% (the ISRM rule
+    for dynamic tests, Zhou et al. 2012) and the 3-wave stress agrees with the specimen's own mean
+    axial stress within 10% (the invariance of the lab's analysis the SHPB issue asks for;
+    measured 7.8% and 7.6%, peak 126.0 MPa), with the default pulse rise of 13.3 transits
+    (gpdwarp/parts/shpb.py). At dx 4 mm the second figure is 16%: the failure starts sooner
+    before the peak. The bar ends' work is balanced by the ledger (measured +0.05 to +1.2%; 2%)."""
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios.ucs import UCS
+
+    out = Run(UCS({"loading": "shpb", "speed": 10.0}), None, quiet=True).execute()
+    assert out["peak_stress"] > 100.0e6 and out["damaged_fraction"] > 0.5  # it failed under the bars
+    assert out["force_imbalance_max"] < 0.10
+    assert out["three_wave_vs_specimen_max"] < 0.10
+    assert abs(out["energy_balance_error_max"]) < 0.02 and abs(out["energy_balance_error_min"]) < 0.02
