@@ -253,6 +253,67 @@ def energies(history: dict, path=None):
     return _finish(fig, path)
 
 
+def bar_signals(history: dict, summary: dict, path=None):
+    """SHPB (docs/shpb.md): above, the two bar gauges as an oscilloscope shows them (microstrain,
+    tension-positive): the incident gauge sees the incident wave x_i / c before it reaches the
+    specimen and the reflected one x_i / c after, the transmitted gauge the transmitted wave x_t / c
+    after; below, the three waves shifted to the specimen faces, as the analysis uses them."""
+    t = np.asarray(history["time"], dtype=np.float64)
+    c = float(summary.get("bar_wave_speed") or 5064.0)
+    xi = float(summary.get("incident_gauge_distance") or 0.0)
+    xt = float(summary.get("transmitted_gauge_distance") or 0.0)
+    eps_i, eps_r, eps_t = (np.asarray(history[k], np.float64) for k in ("incident_strain", "reflected_strain",
+                                                                          "transmitted_strain"))
+    # the gauges' clock tau starts when the incident front passes the incident gauge, x_i / c
+    # before it reaches the face: the incident gauge reads eps_i(tau) + eps_r(tau - 2 x_i / c),
+    # the transmitted one eps_t(tau - x_i / c - x_t / c) (face times of the history)
+    step = float(t[1] - t[0]) if len(t) > 1 else 1.0e-7
+    tau = np.arange(0.0, t[-1] + 2.0 * xi / c + step, step)
+    gauge_i = np.interp(tau, t, eps_i, left=0.0, right=0.0) + np.interp(tau - 2.0 * xi / c, t, eps_r, left=0.0, right=0.0)
+    gauge_t = np.interp(tau - (xi + xt) / c, t, eps_t, left=0.0, right=0.0)
+    fig, axes = _figure((6.0, 6.0), 2, squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(tau * 1e6, gauge_i * 1e6, label=f"incident bar gauge ({xi:g} m from the specimen)")
+    ax.plot(tau * 1e6, gauge_t * 1e6, label=f"transmitted bar gauge ({xt:g} m)")
+    ax.set_xlabel("time since the front passed the incident gauge [\u00b5s]")
+    ax.set_ylabel("strain [\u00b5\u03b5]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax = axes[1, 0]
+    for values, label in ((eps_i, "incident"), (eps_r, "reflected"), (eps_t, "transmitted")):
+        ax.plot(t * 1e6, values * 1e6, label=label)
+    ax.set_xlabel("time at the specimen faces [\u00b5s]")
+    ax.set_ylabel("strain [\u00b5\u03b5]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return _finish(fig, path)
+
+
+def force_balance(history: dict, path=None):
+    """SHPB: the 2-wave (front) and 1-wave (back) forces [kN] against time [us], and their ratio."""
+    t = np.asarray(history["time"], dtype=np.float64) * 1e6
+    front = np.asarray(history["front_force"], np.float64)
+    back = np.asarray(history["back_force"], np.float64)
+    fig, axes = _figure((5.5, 5.5), 2, sharex=True, squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(t, front / 1e3, label="front (2-wave, incident bar)")
+    ax.plot(t, back / 1e3, "--", label="back (1-wave, transmitted bar)")
+    ax.set_ylabel("force [kN]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax = axes[1, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(front > 0.01 * max(front.max(), 1e-30), back / front, np.nan)
+    ax.plot(t, ratio, color="black")
+    ax.axhspan(0.9, 1.1, color="tab:green", alpha=0.15, label="within 10% (ISRM)")
+    ax.set_ylim(0.0, 1.5)
+    ax.set_ylabel("back / front")
+    ax.set_xlabel("time [\u00b5s]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return _finish(fig, path)
+
+
 def plots_for_run(run_dir: Path, out_dir: Path) -> list[Path]:
     """Every plot the run's history.csv allows, as PNGs in out_dir; returns their paths."""
     run_dir, out_dir = Path(run_dir), Path(out_dir)
@@ -279,6 +340,12 @@ def plots_for_run(run_dir: Path, out_dir: Path) -> list[Path]:
             head, labels = history["platen_force"], ("top platen", "bottom platen")
         loading_force(history["time"], head, history.get("support_force"), out_dir / "loading_force.png", labels)
         written.append(out_dir / "loading_force.png")
+    if has("time", "incident_strain", "reflected_strain", "transmitted_strain"):
+        bar_signals(history, summary or {}, out_dir / "bar_signals.png")
+        written.append(out_dir / "bar_signals.png")
+    if has("time", "front_force", "back_force"):
+        force_balance(history, out_dir / "force_balance.png")
+        written.append(out_dir / "force_balance.png")
     if has("time") and any(n in history for n in ENERGY_COLUMNS):
         energies(history, out_dir / "energies.png")
         written.append(out_dir / "energies.png")

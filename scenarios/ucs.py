@@ -163,7 +163,9 @@ class UCS(Scene):
             k = int(np.argmax([r["compressive_stress"] for r in history])) if history else None
             out.update({"striker_speed": self.p["speed"], "striker_length": 0.5 * incident.wave_speed * pulse.duration,
                         "pulse_rise": pulse.rise, "incident_amplitude_strain": pulse.amplitude / incident.wave_speed,
-                        "bar_impedance": incident.impedance, **force_balance(history, k)})
+                        "bar_impedance": incident.impedance, "bar_wave_speed": incident.wave_speed,
+                        "incident_gauge_distance": incident.gauge_distance,
+                        "transmitted_gauge_distance": transmitted.gauge_distance, **force_balance(history, k)})
             if k is not None:
                 row = history[k]
                 out["platen_speed_at_peak"] = row["incident_end_velocity"] + row["transmitted_end_velocity"]

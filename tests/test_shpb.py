@@ -101,3 +101,16 @@ def test_ucs_between_bars_is_in_equilibrium_before_the_peak():
     assert out["force_imbalance_max"] < 0.10
     assert out["three_wave_vs_specimen_max"] < 0.10
     assert abs(out["energy_balance_error_max"]) < 0.02 and abs(out["energy_balance_error_min"]) < 0.02
+
+
+def test_render_draws_the_bar_signals_and_the_force_balance(tmp_path):
+    """`gpdwarp render` of an shpb run writes bar_signals.png and force_balance.png beside the
+    other plots (ucs at dx 5 mm, 10 m/s: a few seconds)."""
+    from gpdwarp.render import plots as P
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios.ucs import UCS
+
+    Run(UCS({"dx": 0.005, "loading": "shpb", "speed": 10.0}), tmp_path / "run", quiet=True).execute()
+    written = {p.name for p in P.plots_for_run(tmp_path / "run", tmp_path / "plots")}
+    assert {"bar_signals.png", "force_balance.png", "stress_strain.png"} <= written
+    assert all((tmp_path / "plots" / name).stat().st_size > 10_000 for name in written)
