@@ -758,8 +758,9 @@ def interrupted_at(out: Path, step: int, params: dict) -> None:
         run.execute()
 
 
-@pytest.mark.parametrize("law", ["particle", "pair", "phasefield"])
-def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path, law):
+@pytest.mark.parametrize("law, loading", [("particle", {}), ("pair", {}), ("phasefield", {}),
+                                          ("particle", {"loading": "shpb", "speed": 20.0})])
+def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path, law, loading):
     """Restart points before damage, between the first failure and the contact check that
     switches particle contact on (CONTACT_CHECK_INTERVAL), and after: every state array,
     solver array (correction matrices, cut pairs, damage counter; under the pair law its pair
@@ -768,8 +769,9 @@ def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path, law):
     With solver.reset_caches() alone, instead of the saved solver arrays, the correction
     matrices come back the same, but the damage counter restarts at 0, contact switches on
     up to 19 steps early and the cut pairs are rebuilt from the final damage only: that is
-    why the checkpoint carries the solver's arrays (printed here, not asserted)."""
-    params = {**TINY_UCS, "speed": 4.0, "damage_law": law}
+    why the checkpoint carries the solver's arrays (printed here, not asserted). Between split
+    Hopkinson bars the bar ends' travel and speed are State arrays and resume with it."""
+    params = {**TINY_UCS, "speed": 4.0, "damage_law": law, **loading}
     whole = Run(UCS(params), tmp_path / "whole", quiet=True, frame_interval=1e-4)
     whole.execute()
     first = min(int(r["step"]) for r in whole.history if r["damaged_fraction"] > 0)

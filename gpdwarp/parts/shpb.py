@@ -47,7 +47,8 @@ from gpdwarp.parts.probes import plane_reaction
 from gpdwarp.parts.uniaxial import UniaxialProbe
 
 
-@dataclass(frozen=True)
+# plain (not frozen) dataclasses: a checkpoint restores a scene's probes attribute by attribute
+@dataclass
 class Bar:
     """A 1D elastic bar: Young's modulus [Pa], density [kg/m^3], diameter [m], length [m] and the
     gauge's distance from the specimen face [m]."""
@@ -90,7 +91,7 @@ def default_rise(specimen_length: float, material: Material) -> float:
     return EQUILIBRIUM_TRANSITS * specimen_length / material.bar_wave_speed / EQUILIBRIUM_FROM
 
 
-@dataclass(frozen=True)
+@dataclass
 class Pulse:
     """The incident pulse at the specimen face: particle velocity amplitude [m/s], rise [s], duration [s]."""
 
@@ -142,7 +143,7 @@ class SHPBProbe(UniaxialProbe):
     History columns (SI, strains tension-positive as gauges read them, forces and stresses
     compression-positive): incident_strain, reflected_strain, transmitted_strain (at the faces),
     front_force (2-wave, incident side), back_force (1-wave, transmitted side), force_ratio
-    (back / front), incident_end_velocity, transmitted_end_velocity (towards the specimen),
+    (back / front; 0 while there is no front force), incident_end_velocity, transmitted_end_velocity (towards the specimen),
     three_wave_stress, three_wave_strain_rate, specimen_mean_axial_stress (the volume average of
     the particles' axial stress); compressive_stress is the 1-wave stress (back force over the
     area, as a lab reads the specimen's stress: through a failure the front force keeps rising
@@ -174,7 +175,7 @@ class SHPBProbe(UniaxialProbe):
             "transmitted_strain": -back / (zt * ct),
             "front_force": front,
             "back_force": back,
-            "force_ratio": back / front if front > 0.0 else float("nan"),
+            "force_ratio": back / front if front > 0.0 else 0.0,  # 0 before the front force
             "incident_end_velocity": v_front,
             "transmitted_end_velocity": v_back,
             "three_wave_stress": 0.5 * (front + back) / self.area,
