@@ -40,9 +40,16 @@ def ramped_speed(t: float, ramp_time: float):
 
 
 # plane modes (Model.plane_mode): a prescribed motion, or the end of an incident or transmitted bar
-PLANE_PRESCRIBED = 0
-PLANE_INCIDENT_BAR = 1
-PLANE_TRANSMITTED_BAR = 2
+PLANE_PRESCRIBED = wp.constant(0)
+PLANE_INCIDENT_BAR = wp.constant(1)
+PLANE_TRANSMITTED_BAR = wp.constant(2)
+
+
+@wp.func
+def bar_end_distance(X: wp.vec3, u: wp.vec3, point: wp.vec3, n: wp.vec3, travel: float):
+    """Distance [m] of a particle's centre from a bar-end plane that has travelled `travel` along n,
+    summed from small terms as for the prescribed planes."""
+    return wp.dot(X - point, n) + wp.dot(u, n) - travel
 
 
 @wp.func
@@ -98,7 +105,7 @@ def update_bar_planes(
     k = wp.tid()
     mode = plane_mode[k]
     s_in = travel_in[k]
-    if mode == 0:
+    if mode == PLANE_PRESCRIBED:
         travel_out[k] = s_in
         speed_out[k] = speed_in[k]
         return
@@ -106,7 +113,7 @@ def update_bar_planes(
     p = plane_point[k]
     z = plane_impedance[k]
     drive = float(0.0)
-    if mode == 1:
+    if mode == PLANE_INCIDENT_BAR:
         drive = 2.0 * incident_pulse(time, plane_pulse[k])
     s0 = s_in + dt * speed_in[k]
     speed = speed_in[k]
@@ -115,7 +122,7 @@ def update_bar_planes(
         count = float(0.0)
         for c in range(candidate_offsets[k], candidate_offsets[k + 1]):
             i = candidate_index[c]
-            distance = wp.dot(reference_position[i] - p, n) + wp.dot(displacement[i], n) - s0
+            distance = bar_end_distance(reference_position[i], displacement[i], p, n, s0)
             overlap = particle_radius - distance
             if overlap > 0.0:
                 force += stiffness * overlap
@@ -137,8 +144,8 @@ def launch_bar_planes(model, state_in, state_out, time, dt):
         dim=model.plane_count,
         inputs=[model.particle_reference_position, state_out.particle_displacement, model.plane_point,
                 model.plane_normal, model.plane_mode, model.plane_impedance, model.plane_pulse,
-                model.bar_candidate_offsets, model.bar_candidate_index, model.particle_radius, model.plane_stiffness, float(time), float(dt),
-                state_in.plane_travel, state_in.plane_speed],
+                model.bar_candidate_offsets, model.bar_candidate_index, model.particle_radius,
+                model.plane_stiffness, float(time), float(dt), state_in.plane_travel, state_in.plane_speed],
         outputs=[state_out.plane_travel, state_out.plane_speed],
         device=model.device,
     )
@@ -184,13 +191,13 @@ def apply_plane_contact(
         # round the position to ~1e-9 m, a 1 N force noise at the penalty stiffness
         distance = float(0.0)
         speed = float(0.0)
-        if plane_mode[k] == 0:
+        if plane_mode[k] == PLANE_PRESCRIBED:
             travel = ramped_travel(time, plane_ramp_time[k])
             distance = wp.dot(X - plane_point[k], n) + wp.dot(u, n) - travel * wp.dot(plane_velocity[k], n)
             speed = wp.dot(plane_velocity[k], n) * ramped_speed(t_mid, plane_ramp_time[k])
         else:
             # a bar end: its travel along n is state (update_bar_planes), speed at mid-step
-            distance = wp.dot(X - plane_point[k], n) + wp.dot(u, n) - plane_travel[k]
+            distance = bar_end_distance(X, u, plane_point[k], n, plane_travel[k])
             speed = 0.5 * (plane_speed[k] + plane_speed_previous[k])
         overlap = particle_radius - distance
         fn = float(0.0)

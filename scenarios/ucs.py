@@ -7,16 +7,17 @@ stop_ratio x peak and the fragment count has not changed for settle_time, or at 
 What a failure does is `damage_law`'s: particle (the default), pair or phasefield (docs/fracture.md).
 """
 
-from gpdwarp.parts.fracture import FractureProbe, summarize_fracture
 import numpy as np
 
 from gpdwarp.core.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
 from gpdwarp.core.material import Material
 from gpdwarp.core.params import Param
-from gpdwarp.run.scene import Scene, placement_of, placement_params, register
 from gpdwarp.core.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
-from gpdwarp.parts.shpb import DEFAULT_INCIDENT_BAR, DEFAULT_TRANSMITTED_BAR, Pulse, default_rise, force_balance, prism_between_bars
+from gpdwarp.parts.fracture import FractureProbe, summarize_fracture
+from gpdwarp.parts.shpb import (DEFAULT_INCIDENT_BAR, DEFAULT_TRANSMITTED_BAR, Pulse, default_rise, force_balance,
+                                prism_between_bars)
 from gpdwarp.parts.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
+from gpdwarp.run.scene import Scene, placement_of, placement_params, register
 
 SIZE = PAPER_PRISM
 # The platen's speed ramp (docs/fracture.md, "Loading"): as long as it can be while the platen

@@ -8,6 +8,7 @@ import numpy as np
 import warp as wp
 
 from gpdwarp.core.geometry import sever_pairs
+from gpdwarp.kernels import contact as contact_kernels
 from gpdwarp.kernels import correction as correction_kernels
 from gpdwarp.kernels import neighbours as neighbour_kernels
 from gpdwarp.kernels.sph import SMOOTHING_LENGTH_RATIO, SUPPORT_FACTOR
@@ -70,7 +71,9 @@ class BarEnd:
 
     @property
     def mode(self) -> int:
-        return {"incident": 1, "transmitted": 2}[self.kind]
+        """kernels/contact.py's plane mode."""
+        return {"incident": int(contact_kernels.PLANE_INCIDENT_BAR),
+                "transmitted": int(contact_kernels.PLANE_TRANSMITTED_BAR)}[self.kind]
 
 
 @dataclass
