@@ -28,6 +28,7 @@ actors of the previous one, so rendering hundreds of frames keeps memory flat (s
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -130,8 +131,19 @@ NATIVE_LOAD_AXIS = 1
 
 def run_placement(run_dir: Path) -> tuple[np.ndarray, int] | None:
     """(origin [m], axis shift) of a run whose scene was placed (config.json origin_* / load_axis), else None."""
+    path = Path(run_dir) / "config.json"
     try:
-        params = json.loads((Path(run_dir) / "config.json").read_text()).get("params", {})
+        stamp = path.stat().st_mtime_ns
+    except OSError:
+        return None
+    return _placement_of_config(str(path), stamp)
+
+
+@functools.lru_cache(maxsize=8)
+def _placement_of_config(path: str, stamp: int) -> tuple[np.ndarray, int] | None:
+    """run_placement, read once per version of a config file (read_frame asks for every frame)."""
+    try:
+        params = json.loads(Path(path).read_text()).get("params", {})
     except (OSError, ValueError):
         return None
     origin = np.array([float(params.get(f"origin_{c}", 0.0) or 0.0) for c in "xyz"])
