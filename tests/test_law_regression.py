@@ -1,0 +1,141 @@
+"""Every damage law gives the numbers it gave before the laws moved into their own homes (the issue
+"One home per damage law"), and a checkpoint written before that change still resumes.
+
+The recorded summaries (tests/fixtures/law_regression.json) and checkpoints (tests/fixtures/
+checkpoint-*) were written by this file's `--record` at the commit named in the JSON, before the
+change: tiny ucs runs (dx 5 mm, 480 particles, 20 m/s, so that every law fails rock within a few
+thousand steps) and a small nscb. The same comparison at full size is docs/experiments/law_regression.py.
+
+Tolerance: integers, strings and counts exactly. Floats to REL = 1e-9: on the machine that recorded
+them they agree bit for bit (the kernels run the same arithmetic in the same order); the margin is
+for host-side float64 reductions (NumPy's SIMD sums, LAPACK's eigenvalues in the frame fields),
+whose last bits may differ on another CPU. Any change of the kernels' physics moves a fracture
+run's figures by far more (a one-ulp change of one particle's stress changes its failure step).
+
+    python tests/test_law_regression.py --record     # before a change only
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+RECORD = FIXTURES / "law_regression.json"
+REL = 1.0e-9
+WALL_CLOCK_KEYS = ("wall_seconds", "particle_steps_per_second")
+TINY = {"dx": 0.005, "speed": 20.0}
+CASES = {
+    "ucs-particle": ("ucs", {**TINY, "damage_law": "particle"}),
+    "ucs-pair": ("ucs", {**TINY, "damage_law": "pair"}),
+    "ucs-phasefield": ("ucs", {**TINY, "damage_law": "phasefield"}),
+    "ucs-residual": ("ucs", {**TINY, "damage_law": "residual"}),
+    "ucs-tensor": ("ucs", {**TINY, "damage_law": "tensor"}),
+    "nscb-particle": ("nscb", {"dx": 2.5e-3, "time_cap": 120.0e-6}),
+}
+# checkpoints written before the change: the run of the case, stopped at its last periodic checkpoint
+CHECKPOINT_CASES = ("ucs-pair", "ucs-tensor", "ucs-particle")
+CHECKPOINT_INTERVAL = 10.0e-6
+
+
+@pytest.fixture(autouse=True)
+def one_thread(monkeypatch):
+    monkeypatch.setenv("GPDWARP_THREADS", "1")
+
+
+def physics(summary: dict) -> dict:
+    return json.loads(json.dumps({k: v for k, v in summary.items() if k not in WALL_CLOCK_KEYS}, default=float))
+
+
+def differences(recorded, now, path: str = "") -> list[str]:
+    if isinstance(recorded, dict) and isinstance(now, dict):
+        out = [f"{path}{k}: missing now" for k in recorded if k not in now]
+        for k in recorded:
+            if k in now:
+                out += differences(recorded[k], now[k], f"{path}{k}.")
+        return out
+    if isinstance(recorded, list) and isinstance(now, list) and len(recorded) == len(now):
+        return [d for k, (a, b) in enumerate(zip(recorded, now)) for d in differences(a, b, f"{path}{k}.")]
+    if isinstance(recorded, float) and isinstance(now, (int, float)) and not isinstance(now, bool):
+        if recorded == now or (math.isnan(recorded) and math.isnan(now)):
+            return []
+        if abs(now - recorded) <= REL * max(abs(recorded), abs(now)):
+            return []
+    if recorded == now:
+        return []
+    return [f"{path[:-1]}: {recorded!r} recorded, {now!r} now"]
+
+
+def run_case(name: str, out: Path | None = None, checkpoint_interval: float | None = None) -> dict:
+    import gpdwarp  # noqa: F401
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios import get_scene
+
+    scene, params = CASES[name]
+    run = Run(get_scene(scene)(params), out, quiet=True, checkpoint_interval=checkpoint_interval)
+    return physics(run.execute())
+
+
+def recorded() -> dict:
+    return json.loads(RECORD.read_text())
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_law_gives_the_recorded_numbers(name):
+    diff = differences(recorded()["cases"][name], run_case(name))
+    assert not diff, f"{name} differs from the summary recorded at {recorded()['commit']}:\n" + "\n".join(diff)
+
+
+@pytest.mark.parametrize("name", CHECKPOINT_CASES)
+def test_checkpoint_written_before_the_change_resumes(name, tmp_path):
+    """The checkpoint of the recorded run at its last periodic checkpoint (written by the code before
+    the change) loads into today's solver and runs on to the recorded run's end figures."""
+    from gpdwarp.run.runner import Run
+
+    run_dir = tmp_path / name
+    shutil.copytree(FIXTURES / f"checkpoint-{name}", run_dir)
+    summary = physics(Run.resume(run_dir, quiet=True).execute())
+    expected = dict(recorded()["cases"][name])
+    summary.pop("resumes", None)
+    diff = differences(expected, summary)
+    assert not diff, f"{name} resumed differs from the uninterrupted run recorded at {recorded()['commit']}:\n" + \
+        "\n".join(diff)
+
+
+def record() -> None:
+    """Write the fixtures (run before a change, at the commit the JSON then names)."""
+    import subprocess
+
+    FIXTURES.mkdir(exist_ok=True)
+    out = {"commit": subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                    cwd=FIXTURES).stdout.strip(), "cases": {}}
+    for name in CASES:
+        out["cases"][name] = run_case(name)
+        print(f"{name}: recorded", flush=True)
+    for name in CHECKPOINT_CASES:
+        tmp = FIXTURES / f"run-{name}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        summary = run_case(name, tmp, CHECKPOINT_INTERVAL)
+        assert not differences(out["cases"][name], summary), name
+        dest = FIXTURES / f"checkpoint-{name}"
+        shutil.rmtree(dest, ignore_errors=True)
+        dest.mkdir()
+        # the last resumable checkpoint (the final one is marked complete), as a run killed there leaves it
+        shutil.copy(tmp / "checkpoint.prev.npz", dest / "checkpoint.npz")
+        shutil.copy(tmp / "config.json", dest / "config.json")
+        (dest / "summary.json").write_text('{"status": "interrupted"}\n')
+        shutil.rmtree(tmp)
+        print(f"{name}: checkpoint {(dest / 'checkpoint.npz').stat().st_size / 1e3:.0f} kB", flush=True)
+    RECORD.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["--record"]:
+        record()
+    else:
+        sys.exit(pytest.main([__file__, "-q"]))
