@@ -43,18 +43,12 @@ class Plane:
     bar: "BarEnd | None" = None
 
     def travel(self, time: float) -> float:
-        """Distance factor s(t) of kernels/contact.py ramped_travel, host side."""
-        tr = self.ramp_time
-        if tr <= 0.0:
-            return time
-        return 0.5 * time * time / tr if time < tr else time - 0.5 * tr
+        """Distance factor s(t) of the speed ramp, host side: the kernels' own ramped_travel
+        (kernels/contact.py), called from Python (in float64 here, float32 on the device)."""
+        return float(contact_kernels.ramped_travel(float(time), float(self.ramp_time)))
 
     def position(self, time: float) -> np.ndarray:
         return np.asarray(self.point, float) + np.asarray(self.velocity, float) * self.travel(time)
-
-    def speed_factor(self, time: float) -> float:
-        tr = self.ramp_time
-        return 1.0 if tr <= 0.0 or time >= tr else time / tr
 
 
 @dataclass
@@ -100,7 +94,6 @@ class Cylinder:
     # the same speed ramp as a plane's
     travel = Plane.travel
     position = Plane.position
-    speed_factor = Plane.speed_factor
 
 
 def pair_twins(offsets: np.ndarray, indices: np.ndarray) -> np.ndarray:

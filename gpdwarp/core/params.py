@@ -35,7 +35,8 @@ class Param:
     low_open: bool = False  # True: value must be > low (not >=)
     high_open: bool = False
     optional: bool = False  # None allowed (meaning "scene's choice")
-    choices: tuple = ()  # for kind=str: the accepted words
+    # for kind=str: the accepted words (a tuple, or a live view of a registry's keys: the damage laws)
+    choices: tuple = ()
 
     def accepted(self) -> str:
         if self.kind is bool:
@@ -51,6 +52,8 @@ class Param:
 
     def convert(self, name: str, raw):
         """The typed value of `raw` (str, bool, int, float or None), or ParameterError."""
+        if self.kind is str and isinstance(raw, str) and raw.strip().lower() in self.choices:
+            return raw.strip().lower()  # a word that is a choice ('none': the damage law) before the default's words
         if raw is None or (isinstance(raw, str) and raw.strip().lower() in _NONE_WORDS):
             if self.optional:
                 return None
@@ -125,18 +128,21 @@ def resolve(schema: dict[str, Param], overrides: dict, scene: str = "") -> dict:
     return values
 
 
+def split_assignment(item: str, option: str = "--set", form: str = "key=value") -> tuple[str, str]:
+    """'speed=2' -> ('speed', '2'): the key (dashes read as underscores) and the raw value, or
+    ParameterError naming the option and the form it accepts."""
+    if "=" not in item:
+        raise ParameterError(f"{option} {_show(item)} is not of the form {form}")
+    key, value = item.split("=", 1)
+    key = key.strip().replace("-", "_")
+    if not key:
+        raise ParameterError(f"{option} {_show(item)} has an empty key")
+    return key, value.strip()
+
+
 def parse_assignments(items: list[str]) -> dict[str, str]:
     """['speed=2', 'omega=20'] -> {'speed': '2', 'omega': '20'}."""
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ParameterError(f"--set {_show(item)} is not of the form key=value")
-        key, value = item.split("=", 1)
-        key = key.strip().replace("-", "_")
-        if not key:
-            raise ParameterError(f"--set {_show(item)} has an empty key")
-        out[key] = value.strip()
-    return out
+    return dict(split_assignment(item) for item in items or [])
 
 
 def load_params_file(path) -> dict:

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gpdwarp.core.params import ParameterError, parse_assignments
+from gpdwarp.core.params import ParameterError, parse_assignments, split_assignment
 from gpdwarp.studies.aggregate import aggregate, write_outputs
 from gpdwarp.studies.cases import STUDIES, case_name, completed_summary
 from gpdwarp.studies.pool import interruptible_pool
@@ -93,12 +93,7 @@ def parse_grid(items: list[str]) -> dict[str, list]:
     """['speed=0.4,2,20', 'omega=5,20'] -> {'speed': ['0.4', '2', '20'], 'omega': ['5', '20']}."""
     grid = {}
     for item in items or []:
-        if "=" not in item:
-            raise ParameterError(f"--grid {item!r} is not of the form key=v1,v2,...")
-        key, values = item.split("=", 1)
-        key = key.strip().replace("-", "_")
-        if not key:
-            raise ParameterError(f"--grid {item!r} has an empty key")
+        key, values = split_assignment(item, "--grid", "key=v1,v2,...")
         grid[key] = _split_values(values)
     return grid
 
