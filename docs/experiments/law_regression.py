@@ -1,0 +1,105 @@
+"""Do the damage laws give the numbers they gave before a refactoring? (the issue "One home per damage law")
+
+Runs `make run`'s case (ucs, 2 m/s, omega 20, dx 2 mm, the particle law), the same case under every
+other law that was built before the change (pair, phasefield, residual, tensor) and nscb's default
+run, and compares every key of each summary but the wall-clock ones with the values recorded in
+law_regression.json (written by `--record` at the commit named there; keys added since are listed,
+not compared). On the machine that
+recorded them the comparison is exact (bit-identical physics); `--rel` loosens it for another CPU.
+
+    python docs/experiments/law_regression.py --record     # before the change (about 25 min here)
+    python docs/experiments/law_regression.py              # after it: prints and exits 1 on a difference
+    python docs/experiments/law_regression.py --case ucs-pair --case nscb
+
+The same comparison at a tiny size runs in the test suite (tests/test_law_regression.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+RECORD = HERE / "law_regression.json"
+# what a summary holds that is not physics
+WALL_CLOCK_KEYS = ("wall_seconds", "particle_steps_per_second")
+
+CASES = {
+    "ucs-particle": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "particle"}),
+    "ucs-pair": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "pair"}),
+    "ucs-phasefield": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "phasefield"}),
+    "ucs-residual": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "residual"}),
+    "ucs-tensor": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "tensor"}),
+    "nscb": ("nscb", {}),
+}
+
+
+def physics(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in WALL_CLOCK_KEYS}
+
+
+def run_case(scene_name: str, params: dict) -> dict:
+    import gpdwarp  # noqa: F401  (registers the scenes)
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios import get_scene
+
+    return physics(Run(get_scene(scene_name)(params), None, quiet=True).execute())
+
+
+def differences(recorded, now, rel: float, path: str = "") -> list[str]:
+    """The keys (dotted paths) whose values differ: exactly, or beyond `rel` for floats."""
+    if isinstance(recorded, dict) and isinstance(now, dict):
+        out = [f"{path}{k}: missing now" for k in recorded if k not in now]
+        for k in recorded:
+            if k in now:
+                out += differences(recorded[k], now[k], rel, f"{path}{k}.")
+        return out
+    if isinstance(recorded, list) and isinstance(now, list):
+        if len(recorded) != len(now):
+            return [f"{path[:-1]}: {len(recorded)} entries recorded, {len(now)} now"]
+        return [d for k, (a, b) in enumerate(zip(recorded, now)) for d in differences(a, b, rel, f"{path}{k}.")]
+    if isinstance(recorded, float) and isinstance(now, (int, float)) and not isinstance(now, bool):
+        if recorded == now or (math.isnan(recorded) and math.isnan(now)):
+            return []
+        if rel > 0.0 and abs(now - recorded) <= rel * max(abs(recorded), abs(now)):
+            return []
+        return [f"{path[:-1]}: {recorded!r} recorded, {now!r} now"]
+    return [] if recorded == now else [f"{path[:-1]}: {recorded!r} recorded, {now!r} now"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--record", action="store_true", help="record the summaries (before a change)")
+    ap.add_argument("--case", action="append", choices=sorted(CASES), help="only these cases (repeatable)")
+    ap.add_argument("--rel", type=float, default=0.0, help="relative tolerance for floats (default 0: exact)")
+    args = ap.parse_args(argv)
+    names = args.case or list(CASES)
+    recorded = json.loads(RECORD.read_text()) if RECORD.exists() else {"cases": {}}
+    failed = False
+    for name in names:
+        scene, params = CASES[name]
+        summary = json.loads(json.dumps(run_case(scene, params), default=float))
+        if args.record:
+            recorded["cases"][name] = summary
+            print(f"{name}: recorded ({len(summary)} keys)", flush=True)
+            continue
+        diff = differences(recorded["cases"][name], summary, args.rel)
+        failed |= bool(diff)
+        new = sorted(set(summary) - set(recorded["cases"][name]))
+        print(f"{name}: {'identical' if not diff else f'{len(diff)} differences'} in the {len(recorded['cases'][name])} "
+              f"recorded keys" + (f"; new keys: {', '.join(new)}" if new else ""), flush=True)
+        for d in diff:
+            print(f"    {d}")
+    if args.record:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=HERE).stdout.strip()
+        recorded["commit"] = commit
+        RECORD.write_text(json.dumps(recorded, indent=1, sort_keys=True) + "\n")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
