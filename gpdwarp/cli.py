@@ -46,11 +46,14 @@ def _add_run_args(p, resume: bool = True):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gpdwarp", description="General Particle Dynamics of dynamic rock fracture on Warp")
+    parser.add_argument("--plugin", action="append", default=[], type=Path, metavar="FILE.py",
+                        help="import this Python file first: it may register damage laws or scenes of its own "
+                             "(gpdwarp/run/plugins.py); repeatable")
     sub = parser.add_subparsers(dest="command", required=True)
     _add_run_args(sub.add_parser("run", help="run one scene into a run directory"))
     validate = sub.add_parser("validate", help="check a scene, its parameters and options without running it")
     _add_run_args(validate, resume=False)
-    sub.add_parser("list", help="list scenes and their parameters")
+    sub.add_parser("list", help="list scenes and their parameters, and the damage laws")
     st = sub.add_parser("study", help="run one of the paper's studies and tabulate it next to the paper")
     st.add_argument("name", help="ucs-strain-rate, ucs-heterogeneity or convergence")
     st.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="ucs parameter for every case")
@@ -309,10 +312,17 @@ def cmd_list(args) -> int:
     import gpdwarp.scenarios  # noqa: F401
     from gpdwarp.scenarios import SCENES
 
+    from gpdwarp.core.laws import DEFAULT_DAMAGE_LAW, LAWS
+
     for name, cls in sorted(SCENES.items()):
         print(f"{name}: {cls.description}")
         for key, p in cls.params.items():
             print(f"    {key} = {p.default!r} [{p.unit}]  {p.doc}; accepted: {p.accepted()}")
+    print("damage laws (damage_law; gpdwarp/core/laws/):")
+    for name, law in LAWS.items():
+        options = ", ".join(f"{k} = {v!r}" for k, v in law.options.items())
+        default = " (the default)" if name == DEFAULT_DAMAGE_LAW else ""
+        print(f"    {name}{default}: {law.description}" + (f"; options: {options}" if options else ""))
     return 0
 
 
@@ -324,7 +334,10 @@ def main(argv=None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         from gpdwarp.render.cli import run_render
+        from gpdwarp.run.plugins import load_plugin
 
+        for path in args.plugin:
+            load_plugin(path)
         commands = {"run": cmd_run, "validate": cmd_validate, "list": cmd_list, "study": cmd_study, "bench": cmd_bench,
                     "render": run_render, "sweep": cmd_sweep}
         return commands[args.command](args)

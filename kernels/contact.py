@@ -270,8 +270,9 @@ def launch_plane_contact(model, state, time, dt, previous=None):
 # Particle-particle contact ---------------------------------------------------------------
 #
 # Pairs that do not interact through the continuum (one of them damaged, or two intact
-# particles that were never neighbours; under the pair law every reference pair belongs to the
-# continuum, where a closed crack carries its compression, kernels/pairs.py) repel each other when their centres come closer
+# particles that were never neighbours; under a law whose reference pairs stay bonded,
+# DamageLaw.reference_pairs_bonded, every reference pair belongs to the continuum, where a closed
+# crack carries its compression) repel each other when their centres come closer
 # than contact_distance, with the penalty f = k (d_c - r) x_ij / r, k = E dx. A damaged
 # particle is traction free: at the lattice spacing dx > d_c it carries nothing, and only
 # a closing of the crack by (dx - d_c) brings it into contact. Candidates come from a
@@ -352,7 +353,7 @@ def launch_particle_contact(model, solver, state):
             model.contact_distance,
             model.support_radius,
             model.contact_stiffness,
-            int(solver.damage_law_code >= 2),
+            int(solver.law.reference_pairs_bonded),
         ],
         outputs=[state.particle_force],
     )

@@ -85,3 +85,70 @@ def hoek_brown_3d_index(s1: float, s2: float, s3: float, sigma_c: float, hb_m: f
     tau = wp.sqrt(a * a + b * b + c * c) / 3.0
     sm2 = 0.5 * (s1 + s3) / sigma_c
     return 4.5 * tau * tau + (3.0 / (2.0 * wp.sqrt(2.0))) * hb_m * tau - hb_m * sm2 - hb_s
+
+
+# a failure counts as tensile when the most tensile principal stress reaches this fraction of the
+# particle's uniaxial tensile strength (not merely its sign: sigma_3 is slightly tensile at almost
+# every failure of a compressed prism); the laws that record a mode by the size of the tension use it
+TENSILE_MODE_FRACTION = 0.5
+# friction coefficient of a crack whose cohesion is gone (Byerlee 1978: 0.6-0.85 for most rocks at
+# low normal stress; the lower end), shared by the laws that keep a frictional residual
+RESIDUAL_FRICTION = 0.6
+
+
+@wp.func
+def failure_mode(stress: wp.mat33, sigma_c: float, hb_m: float, hb_s: float):
+    """0 if the tension-positive Cauchy stress [Pa] is inside the 3D Hoek-Brown surface, else 1
+    (failed in tension: the minimum compression-positive principal stress is tensile) or 2 (shear)."""
+    # tension-positive eigenvalues t0 >= t1 >= t2 become compression-positive s1 = -t2 >= s2 >= s3 = -t0
+    t = principal_values_descending(stress)
+    s1 = -t[2]
+    s2 = -t[1]
+    s3 = -t[0]
+    if hoek_brown_3d_index(s1, s2, s3, sigma_c, hb_m, hb_s) < 0.0:
+        return 0
+    if s3 < 0.0:
+        return 1
+    return 2
+
+
+@wp.func
+def onset_mode(sigma: wp.mat33, sigma_c: float, hb_m: float, hb_s: float, tensile_ratio: float):
+    """0 if the tension-positive Cauchy stress [Pa] is inside the 3D Hoek-Brown surface, else the
+    mode by the size of the tension: 1 (tensile) when the most tensile principal stress reaches
+    TENSILE_MODE_FRACTION of the particle's uniaxial tensile strength, else 2 (shear)."""
+    if failure_mode(sigma, sigma_c, hb_m, hb_s) == 0:
+        return 0
+    t = principal_values_descending(sigma)
+    if t[0] >= TENSILE_MODE_FRACTION * tensile_ratio * sigma_c:
+        return 1
+    return 2
+
+
+@wp.kernel
+def evaluate_failure_mode(
+    stress: wp.array[wp.mat33],
+    sigma_c: wp.array[float],
+    hb_m: float,
+    hb_s: float,
+    # outputs
+    mode: wp.array[wp.int32],
+):
+    """Standalone check of failure_mode over an array of stress states (used by tests)."""
+    i = wp.tid()
+    mode[i] = failure_mode(stress[i], sigma_c[i], hb_m, hb_s)
+
+
+@wp.kernel
+def evaluate_hoek_brown_index(
+    principal: wp.array[wp.vec3],
+    sigma_c: float,
+    hb_m: float,
+    hb_s: float,
+    # outputs
+    index: wp.array[float],
+):
+    """hoek_brown_3d_index over compression-positive sorted principal stresses (used by tests)."""
+    i = wp.tid()
+    p = principal[i]
+    index[i] = hoek_brown_3d_index(p[0], p[1], p[2], sigma_c, hb_m, hb_s)

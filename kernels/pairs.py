@@ -58,19 +58,27 @@ index, deterministic on every device).
 
 import warp as wp
 
+from gpdwarp.kernels.facets import (
+    NO_FACET,
+    effective_relative_displacement,
+    facet_score,
+    is_cut,
+    oriented_normal,
+    pair_facet_normal,
+    principal_axes,
+    coulomb_angle,
+    segment_crosses_facet,
+)
 from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.material import RESIDUAL_FRICTION, TENSILE_MODE_FRACTION, cauchy_stress, failure_mode
+from gpdwarp.kernels.stress import strain_and_stress
 
 wp.set_module_options({"enable_backward": False})
 
-NO_FACET = 2147483647  # int32 max: "no facet", and atomic_min picks the lowest facet index
 # the facet disc: radius in dx (facets of neighbouring failures overlap into one surface) and
 # its plane's offset from the particle's centre in dx (between two lattice layers)
 FACET_RADIUS = 1.2
 FACET_OFFSET = 0.5
-# a failure is tensile when the most tensile principal stress reaches this fraction of the
-# particle's uniaxial tensile strength (not merely its sign: sigma_3 is slightly tensile at
-# almost every failure of a compressed prism)
-TENSILE_MODE_FRACTION = 0.5
 # normal and tangential moments (X_ij . n)(grad W_ij . n) V_j and X_ij . grad W_ij V_j - that, summed
 # over the pairs that cross a unit area of a plane, in units of 1 / dx^2 (h = 1.2 dx, cubic
 # lattice; 0.50-0.54 and 0.38-0.49 over the normals x, xy, xyz and a 15 degree tilt, measured
@@ -81,66 +89,7 @@ FACET_MOMENT_DENSITY = (0.53, 0.45)
 TRACKING_BAND = 0.75
 # a cut pair whose weights have both fallen below this carries no traction any more: broken
 BROKEN_WEIGHT = 0.01
-# friction coefficient of a shear crack whose cohesion is gone (Byerlee 1978: 0.6-0.85 for
-# most rocks at low normal stress; the lower end)
-RESIDUAL_FRICTION = 0.6
-
-
-@wp.func
-def oriented_normal(n: wp.vec3):
-    """n with its largest-magnitude component positive: one orientation per plane, any device."""
-    a = wp.abs(n)
-    if a[0] >= a[1] and a[0] >= a[2]:
-        if n[0] < 0.0:
-            return -n
-        return n
-    if a[1] >= a[2]:
-        if n[1] < 0.0:
-            return -n
-        return n
-    if n[2] < 0.0:
-        return -n
-    return n
-
-
-@wp.func
-def principal_axes(sym: wp.mat33):
-    """(t_max, t_min, axis of t_max, axis of t_min) of a symmetric tension-positive tensor."""
-    Q, d = wp.eig3(sym)
-    imax = int(0)
-    imin = int(0)
-    for c in range(1, 3):
-        if d[c] > d[imax]:
-            imax = c
-        if d[c] < d[imin]:
-            imin = c
-    if imax == imin:
-        imin = (imax + 1) % 3
-    return d[imax], d[imin], wp.vec3(Q[0, imax], Q[1, imax], Q[2, imax]), wp.vec3(Q[0, imin], Q[1, imin], Q[2, imin])
-
-
-@wp.func
-def coulomb_angle(s3: float, sigma_c: float, hb_m: float, hb_s: float):
-    """theta = 45 deg + phi / 2 [rad], phi the friction angle of the Hoek-Brown tangent at the
-    compression-positive minor stress s3: k = d s1 / d s3 = 1 + m sigma_c / (2 sqrt(m sigma_c s3
-    + s sigma_c^2)), sin phi = (k - 1) / (k + 1)."""
-    root = wp.sqrt(wp.max(hb_m * s3 / sigma_c + hb_s, 1.0e-6))
-    k = 1.0 + hb_m / (2.0 * root)
-    phi = wp.asin((k - 1.0) / (k + 1.0))
-    return 0.25 * wp.pi + 0.5 * phi
-
-
-@wp.func
-def facet_score(i: int, n: wp.vec3, neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
-                damage: wp.array[wp.int32], facet_normal: wp.array[wp.vec3]):
-    """Sum of (n . n_q)^2 over the neighbours q that have a facet: how well n continues them."""
-    s = float(0.0)
-    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
-        q = neighbour_indices[k]
-        if damage[q] != 0:
-            c = wp.dot(n, facet_normal[q])
-            s += c * c
-    return s
+# the tensile mode (by the size of the tension) and the residual friction are kernels/material.py's
 
 
 @wp.func
@@ -265,53 +214,6 @@ def tensile_capacity(s1: float, sigma_c: float, hb_m: float, hb_s: float):
     b = 2.0 * wp.max(s1, 0.0) + hb_m * sigma_c
     c = s1 * s1 - hb_s * sigma_c * sigma_c
     return wp.max(-0.5 * (b - wp.sqrt(wp.max(b * b - 4.0 * c, 0.0))), 0.0)
-
-
-@wp.func
-def segment_crosses_facet(Xa: wp.vec3, Xb: wp.vec3, centre: wp.vec3, n: wp.vec3, radius: float):
-    """True if the segment Xa-Xb crosses the disc of `radius` about `centre` with unit normal n."""
-    sa = wp.dot(Xa - centre, n)
-    sb = wp.dot(Xb - centre, n)
-    if sa * sb >= 0.0:
-        return False
-    x = Xa + (sa / (sa - sb)) * (Xb - Xa)
-    r = x - centre
-    return wp.dot(r, r) <= radius * radius
-
-
-@wp.func
-def effective_relative_displacement(d: wp.vec3, weight: wp.vec2, n: wp.vec3):
-    """The relative displacement u_j - u_i a cut pair contributes, n its facet normal oriented
-    along X_j - X_i, weight = (w_n, w_t): the normal part times w_n while it opens (d . n >= 0)
-    and in full while it closes, the tangential part times w_t."""
-    dn = wp.dot(d, n)
-    normal = dn * n
-    if dn < 0.0:
-        return normal + weight[1] * (d - normal)
-    return weight[0] * normal + weight[1] * (d - normal)
-
-
-@wp.func
-def effective_force(v: wp.vec3, weight: wp.vec2, n: wp.vec3, d: wp.vec3):
-    """J^T v, J = d(effective_relative_displacement)/dd at d (symmetric): the cut pair's force."""
-    vn = wp.dot(v, n) * n
-    if wp.dot(d, n) < 0.0:
-        return vn + weight[1] * (v - vn)
-    return weight[0] * vn + weight[1] * (v - vn)
-
-
-@wp.func
-def is_cut(weight: wp.vec2):
-    """A pair whose weights differ from the intact (1, 1)."""
-    return weight[0] < 1.0 or weight[1] < 1.0
-
-
-@wp.func
-def pair_facet_normal(Xi: wp.vec3, Xj: wp.vec3, normal: wp.vec3):
-    """The facet normal oriented from i towards j."""
-    if wp.dot(normal, Xj - Xi) < 0.0:
-        return -normal
-    return normal
 
 
 @wp.kernel
@@ -476,7 +378,7 @@ def update_pair_softening(
             particle_dirty[b] = 1
 
 
-def launch_assign_facet_pairs(model, solver, state, time):
+def launch_assign_facet_pairs(model, solver, law, state, time):
     """After the stress kernel of the step ending at `time` has created facets (one launch:
     on the CPU the few flagged particles are visited in a fixed order)."""
     wp.launch(
@@ -489,17 +391,17 @@ def launch_assign_facet_pairs(model, solver, state, time):
             model.pair_twin,
             model.particle_breakable,
             state.particle_damage_time,
-            solver.particle_facet_normal,
+            law.particle_facet_normal,
             float(time),
             FACET_RADIUS * model.dx,
             FACET_OFFSET * model.dx,
         ],
-        outputs=[solver.particle_facet_flag, solver.pair_facet, solver.pair_softening],
+        outputs=[law.particle_facet_flag, law.pair_facet, law.pair_softening],
         device=model.device,
     )
 
 
-def launch_update_pair_softening(model, solver, state_in, state_out, time):
+def launch_update_pair_softening(model, solver, law, state_in, state_out, time):
     """Weights for the step ending at `time` from the displacement of state_out (after the drift)."""
     mat = model.material
     launch_split(
@@ -517,10 +419,10 @@ def launch_update_pair_softening(model, solver, state_in, state_out, time):
             state_in.particle_stress,
             solver.particle_pk1_corrected,
             state_in.particle_damage,
-            solver.particle_facet_normal,
-            solver.particle_facet_strength,
-            solver.pair_facet,
-            solver.pair_weight,
+            law.particle_facet_normal,
+            law.particle_facet_strength,
+            law.pair_facet,
+            law.pair_weight,
             model.particle_sigma_c,
             mat.hb_m,
             mat.hb_s,
@@ -531,5 +433,247 @@ def launch_update_pair_softening(model, solver, state_in, state_out, time):
             RESIDUAL_FRICTION,
             float(time),
         ],
-        outputs=[solver.pair_softening, solver.pair_break_time, solver.pair_weight_next, solver.particle_dirty],
+        outputs=[law.pair_softening, law.pair_break_time, law.pair_weight_next, solver.particle_dirty],
+    )
+
+
+# The pair law's stress pass ------------------------------------------------------------------
+#
+# No particle is ever traction free: the pair weights enter the deformation gradient through
+# each pair's effective relative displacement (closed cracks carry their normal compression),
+# the correction matrices stay those of the intact reference configuration, and a particle that
+# meets the criterion gets a crack facet instead of a release.
+
+
+@wp.func
+def weighted_gradient_sum(
+    i: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_weight: wp.array[wp.vec2],
+    pair_facet: wp.array[wp.int32],
+    facet_normal: wp.array[wp.vec3],
+    reference_position: wp.array[wp.vec3],
+    displacement: wp.array[wp.vec3],
+):
+    """sum_j d_eff(u_j - u_i) (x) V_j grad_i W_ij, d_eff of kernels/pairs.py for cut pairs."""
+    ui = displacement[i]
+    Xi = reference_position[i]
+    h = wp.mat33(0.0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbour_indices[k]
+        d = displacement[j] - ui
+        w = pair_weight[k]
+        if is_cut(w):
+            n = pair_facet_normal(Xi, reference_position[j], facet_normal[pair_facet[k]])
+            d = effective_relative_displacement(d, w, n)
+        h += wp.outer(d, pair_gradient[k])
+    return h
+
+
+@wp.kernel
+def compute_energy_before_pairs(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_weight: wp.array[wp.vec2],
+    pair_facet: wp.array[wp.int32],
+    facet_normal: wp.array[wp.vec3],
+    reference_position: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    displacement: wp.array[wp.vec3],
+    particle_dirty: wp.array[wp.int32],
+    lame_lambda: float,
+    shear_modulus: float,
+    # outputs
+    energy_before: wp.array[float],
+):
+    """V psi of each particle whose pair weights change in this step, with the weights before
+    the change at this step's displacement; -1 elsewhere. compute_stress_pairs books the
+    difference to the value with the new weights as damage dissipation."""
+    i = wp.tid() + particle_offset
+    energy_before[i] = -1.0
+    if particle_dirty[i] == 0:
+        return
+    h = weighted_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_weight, pair_facet,
+                              facet_normal, reference_position, displacement)
+    E, S = strain_and_stress(h * particle_correction[i], lame_lambda, shear_modulus)
+    energy_before[i] = 0.5 * wp.ddot(S, E) * particle_volume[i]
+
+
+@wp.kernel
+def compute_stress_pairs(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_weight: wp.array[wp.vec2],
+    pair_facet: wp.array[wp.int32],
+    facet_normal_in: wp.array[wp.vec3],
+    reference_position: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
+    displacement: wp.array[wp.vec3],
+    damage_in: wp.array[wp.int32],
+    damage_time_in: wp.array[float],
+    energy_before: wp.array[float],
+    damage_dissipation_in: wp.array[float],
+    stress_in: wp.array[wp.mat33],
+    lame_lambda: float,
+    shear_modulus: float,
+    hb_m: float,
+    hb_s: float,
+    tensile_ratio: float,
+    cohesion_ratio: float,
+    dx: float,
+    crack_tracking_on: int,
+    facet_strength_in: wp.array[wp.vec3],
+    time: float,
+    # outputs
+    deformation_gradient: wp.array[wp.mat33],
+    stress: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    strain_energy: wp.array[float],
+    damage_out: wp.array[wp.int32],
+    damage_time_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
+    facet_normal: wp.array[wp.vec3],
+    facet_strength: wp.array[wp.vec3],
+    facet_flag: wp.array[wp.int32],
+    particle_dirty: wp.array[wp.int32],
+    damage_counter: wp.array[wp.int32],
+):
+    """Stress of the pair law; an intact breakable particle meeting the criterion gets its facet
+    (mode into damage_out, time, normal) and flags itself and its neighbours for the cut."""
+    i = wp.tid() + particle_offset
+    d_in = damage_in[i]
+    damage_out[i] = d_in
+    damage_time_out[i] = damage_time_in[i]
+    h = weighted_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_weight, pair_facet,
+                              facet_normal_in, reference_position, displacement)
+    L = particle_correction[i]
+    grad_u = h * L
+    E, S = strain_and_stress(grad_u, lame_lambda, shear_modulus)
+    F = wp.identity(n=3, dtype=float) + grad_u
+    sigma = cauchy_stress(F, S)
+    deformation_gradient[i] = F
+    stress[i] = sigma
+    pk1_corrected[i] = F * S * L
+    psi_V = 0.5 * wp.ddot(S, E) * particle_volume[i]
+    strain_energy[i] = psi_V
+    dissipated = damage_dissipation_in[i]
+    if energy_before[i] >= 0.0:
+        # the energy the weight changes of this step freed at fixed displacement
+        dissipated += energy_before[i] - psi_V
+        particle_dirty[i] = 0
+    damage_dissipation_out[i] = dissipated
+    if d_in == 0 and particle_breakable[i] != 0:
+        sigma_c = particle_sigma_c[i]
+        if failure_mode(sigma, sigma_c, hb_m, hb_s) != 0:
+            # neighbours' facets as of the step's start (damage_in): the same on any thread count
+            action = int(0)
+            q = int(-1)
+            if crack_tracking_on != 0:
+                action, q = crack_tracking(i, dx, neighbour_offsets, neighbour_indices, reference_position, damage_in,
+                                           facet_normal_in)
+            if action != 2:
+                mode = int(0)
+                n = wp.vec3(0.0)
+                strength = wp.vec3(0.0)
+                if action == 1:
+                    mode, n, strength = continued_facet(i, q, sigma, dx, reference_position, damage_in, facet_normal_in,
+                                                        facet_strength_in, cohesion_ratio, tensile_ratio, sigma_c)
+                else:
+                    mode, n, strength = facet_mode_and_normal(i, sigma, sigma_c, hb_m, hb_s, tensile_ratio,
+                                                              cohesion_ratio, neighbour_offsets, neighbour_indices,
+                                                              damage_in, facet_normal_in)
+                    n = facet_side(i, n, dx, neighbour_offsets, neighbour_indices, reference_position, stress_in)
+                damage_out[i] = mode
+                damage_time_out[i] = time
+                facet_normal[i] = n
+                facet_strength[i] = strength
+                wp.atomic_add(damage_counter, 0, 1)
+                facet_flag[i] = 1
+                for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+                    facet_flag[neighbour_indices[k]] = 1
+
+
+def launch_energy_before_pairs(model, solver, law, state_out):
+    """Before this step's new pair weights replace the old: see compute_energy_before_pairs."""
+    launch_split(
+        compute_energy_before_pairs,
+        model,
+        solver.threads,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            law.pair_weight,
+            law.pair_facet,
+            law.particle_facet_normal,
+            model.particle_reference_position,
+            model.particle_volume,
+            solver.particle_correction,
+            state_out.particle_displacement,
+            solver.particle_dirty,
+            model.material.lame_lambda,
+            model.material.shear_modulus,
+        ],
+        outputs=[law.particle_energy_before_reform],
+    )
+
+
+def launch_stress_pairs(model, solver, law, state_in, state_out, time):
+    launch_split(
+        compute_stress_pairs,
+        model,
+        solver.threads,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            law.pair_weight,
+            law.pair_facet,
+            law.particle_facet_normal,
+            model.particle_reference_position,
+            model.particle_volume,
+            solver.particle_correction,
+            model.particle_sigma_c,
+            model.particle_breakable,
+            state_out.particle_displacement,
+            state_in.particle_damage,
+            state_in.particle_damage_time,
+            law.particle_energy_before_reform,
+            state_in.particle_damage_dissipation,
+            state_in.particle_stress,
+            model.material.lame_lambda,
+            model.material.shear_modulus,
+            model.material.hb_m,
+            model.material.hb_s,
+            model.material.tensile_strength_ratio,
+            model.material.cohesion_ratio,
+            model.dx,
+            int(law.crack_tracking),
+            law.particle_facet_strength,
+            float(time),
+        ],
+        outputs=[
+            state_out.particle_deformation_gradient,
+            state_out.particle_stress,
+            solver.particle_pk1_corrected,
+            state_out.particle_strain_energy,
+            state_out.particle_damage,
+            state_out.particle_damage_time,
+            state_out.particle_damage_dissipation,
+            law.particle_facet_normal,
+            law.particle_facet_strength,
+            law.particle_facet_flag,
+            solver.particle_dirty,
+            solver.damage_counter,
+        ],
     )

@@ -28,6 +28,8 @@ damage dissipation (kernels/stress.py compute_stress_phase_field).
 import warp as wp
 
 from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.material import cauchy_stress, green_lagrange_strain, onset_mode
+from gpdwarp.kernels.stress import bonded_gradient_sum
 
 wp.set_module_options({"enable_backward": False})
 
@@ -89,11 +91,11 @@ def jacobi_phase_field(
     damage_out[i] = wp.clamp(wp.max(num / den, damage_floor[i]), 0.0, 1.0)
 
 
-def launch_phase_field(model, solver):
-    """JACOBI_SWEEPS sweeps from solver.phase_damage (the last solution, also the floor), the new
-    solution left in solver.phase_damage; the last one kept in solver.phase_damage_previous."""
-    wp.copy(solver.phase_damage_previous, solver.phase_damage)
-    src, dst = solver.phase_damage, solver.phase_damage_scratch
+def launch_phase_field(model, solver, law):
+    """JACOBI_SWEEPS sweeps from law.phase_damage (the last solution, also the floor), the new
+    solution left in law.phase_damage; the last one kept in law.phase_damage_previous."""
+    wp.copy(law.phase_damage_previous, law.phase_damage)
+    src, dst = law.phase_damage, law.phase_damage_scratch
     for _ in range(JACOBI_SWEEPS):
         launch_split(
             jacobi_phase_field,
@@ -104,13 +106,141 @@ def launch_phase_field(model, solver):
                 model.neighbour_offsets,
                 model.neighbour_indices,
                 model.pair_gradient,
-                solver.phase_driving,
-                solver.phase_damage_previous,
+                law.phase_driving,
+                law.phase_damage_previous,
                 src,
-                solver.phase_length**2,
+                law.phase_length**2,
             ],
             outputs=[dst],
         )
         src, dst = dst, src
-    if src is not solver.phase_damage:
-        wp.copy(solver.phase_damage, src)
+    if src is not law.phase_damage:
+        wp.copy(law.phase_damage, src)
+
+
+# The phase field's stress pass ---------------------------------------------------------------
+
+
+@wp.kernel
+def compute_stress_phase_field(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    damage_in: wp.array[wp.int32],
+    damage_time_in: wp.array[float],
+    damage_dissipation_in: wp.array[float],
+    phase_damage: wp.array[float],
+    phase_damage_previous: wp.array[float],
+    bulk_modulus: float,
+    shear_modulus: float,
+    hb_m: float,
+    hb_s: float,
+    tensile_ratio: float,
+    fracture_energy: float,
+    shear_fracture_energy: float,
+    length: float,
+    time: float,
+    # outputs
+    deformation_gradient: wp.array[wp.mat33],
+    stress: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    strain_energy: wp.array[float],
+    damage_out: wp.array[wp.int32],
+    damage_time_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
+    phase_driving: wp.array[float],
+    phase_onset: wp.array[float],
+    damage_counter: wp.array[wp.int32],
+):
+    """Stress with the damage of this step's phase field; the Hoek-Brown onset on the undamaged
+    stress, the driving force for the next step, and the energy the damage's growth freed."""
+    i = wp.tid() + particle_offset
+    d_in = damage_in[i]
+    damage_out[i] = d_in
+    damage_time_out[i] = damage_time_in[i]
+    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
+                            interaction, 0)
+    L = particle_correction[i]
+    grad_u = h * L
+    E = wp.mat33(green_lagrange_strain(wp.mat33d(grad_u)))
+    s_crack, s_kept, psi_I, psi_II, psi_minus = split_stress(E, bulk_modulus, shear_modulus)
+    d = phase_damage[i]
+    g = degradation(d)
+    S = g * s_crack + s_kept
+    F = wp.identity(n=3, dtype=float) + grad_u
+    deformation_gradient[i] = F
+    stress[i] = cauchy_stress(F, S)
+    pk1_corrected[i] = F * S * L
+    V = particle_volume[i]
+    psi_plus = psi_I + psi_II
+    strain_energy[i] = (g * psi_plus + psi_minus) * V
+    # what the damage's growth since the last step freed at this displacement
+    damage_dissipation_out[i] = damage_dissipation_in[i] + (degradation(phase_damage_previous[i]) - g) * psi_plus * V
+    Y = psi_I / fracture_energy + psi_II / shear_fracture_energy
+    if d_in == 0 and particle_breakable[i] != 0:
+        sigma = cauchy_stress(F, s_crack + s_kept)
+        sigma_c = particle_sigma_c[i]
+        mode = onset_mode(sigma, sigma_c, hb_m, hb_s, tensile_ratio)
+        if mode != 0:
+            damage_out[i] = mode
+            damage_time_out[i] = time
+            phase_onset[i] = Y
+            wp.atomic_add(damage_counter, 0, 1)
+            d_in = mode
+    if d_in != 0:
+        phase_driving[i] = wp.max(phase_driving[i], 2.0 * length * (Y - phase_onset[i]))
+
+
+def launch_stress_phase_field(model, solver, law, state_in, state_out, time):
+    mat = model.material
+    launch_split(
+        compute_stress_phase_field,
+        model,
+        solver.threads,
+        inputs=[
+            model.neighbour_offsets,
+            model.neighbour_indices,
+            model.pair_gradient,
+            solver.pair_broken,
+            model.particle_volume,
+            solver.particle_correction,
+            model.particle_sigma_c,
+            model.particle_breakable,
+            state_out.particle_displacement,
+            solver.particle_interaction,
+            state_in.particle_damage,
+            state_in.particle_damage_time,
+            state_in.particle_damage_dissipation,
+            law.phase_damage,
+            law.phase_damage_previous,
+            mat.bulk_modulus,
+            mat.shear_modulus,
+            mat.hb_m,
+            mat.hb_s,
+            mat.tensile_strength_ratio,
+            mat.fracture_energy,
+            mat.shear_fracture_energy,
+            law.phase_length,
+            float(time),
+        ],
+        outputs=[
+            state_out.particle_deformation_gradient,
+            state_out.particle_stress,
+            solver.particle_pk1_corrected,
+            state_out.particle_strain_energy,
+            state_out.particle_damage,
+            state_out.particle_damage_time,
+            state_out.particle_damage_dissipation,
+            law.phase_driving,
+            law.phase_onset,
+            solver.damage_counter,
+        ],
+    )

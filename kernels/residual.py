@@ -55,7 +55,9 @@ import math
 
 import warp as wp
 
-from gpdwarp.kernels.pairs import RESIDUAL_FRICTION
+from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.material import RESIDUAL_FRICTION, cauchy_stress, saint_venant_kirchhoff_stress
+from gpdwarp.kernels.stress import kept_law_inputs, kept_law_outputs, kept_strain_and_onset
 
 wp.set_module_options({"enable_backward": False})
 
@@ -109,3 +111,100 @@ def evaluate_residual_return(
     plastic_out[i] = Ep
     psi_trial[i] = a
     psi_new[i] = b
+
+
+# The residual law's stress pass --------------------------------------------------------------
+
+
+@wp.kernel
+def compute_stress_residual(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    damage_in: wp.array[wp.int32],
+    damage_time_in: wp.array[float],
+    damage_dissipation_in: wp.array[float],
+    lame_lambda: float,
+    bulk_modulus: float,
+    shear_modulus: float,
+    hb_m: float,
+    hb_s: float,
+    tensile_ratio: float,
+    cone_slope: float,
+    stepping: int,
+    time: float,
+    # outputs
+    deformation_gradient: wp.array[wp.mat33],
+    stress: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    strain_energy: wp.array[float],
+    damage_out: wp.array[wp.int32],
+    damage_time_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
+    plastic_strain: wp.array[wp.mat33],
+    last_strain: wp.array[wp.mat33],
+    damage_counter: wp.array[wp.int32],
+):
+    """Stress of the residual law. Intact particles: elastic, and the Hoek-Brown check (mode as the
+    phase field's). Failed ones, from the step they fail: the return onto the frictional cone at
+    this step's strain from the last step's plastic strain (updated in place, as the strain of the
+    last evaluation: each particle reads and writes only its own), and the energy it takes out of
+    the explicit scheme booked as damage dissipation (kernels/residual.py, "Energy").
+
+    stepping = 1 in a time step (last_strain is the previous step's strain), 0 when the forces are
+    formed at a given state (update_forces): then only what the return frees at fixed strain."""
+    i = wp.tid() + particle_offset
+    F, E, S, d_in, E_last = kept_strain_and_onset(
+        i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, particle_correction, particle_sigma_c,
+        particle_breakable, displacement, interaction, damage_in, damage_time_in, lame_lambda, shear_modulus, hb_m,
+        hb_s, tensile_ratio, stepping, time, deformation_gradient, damage_out, damage_time_out, last_strain,
+        damage_counter)
+    L = particle_correction[i]
+    V = particle_volume[i]
+    dissipated = damage_dissipation_in[i]
+    if d_in != 0:
+        Ep = plastic_strain[i]
+        S_trial = saint_venant_kirchhoff_stress(E - Ep, lame_lambda, shear_modulus)
+        S, plastic, psi_trial, psi_new = residual_return(E, Ep, bulk_modulus, shear_modulus, cone_slope)
+        plastic_strain[i] = plastic
+        dissipated += (psi_trial - psi_new - 0.5 * wp.ddot(S_trial - S, E - E_last)) * V
+        strain_energy[i] = psi_new * V
+    else:
+        strain_energy[i] = 0.5 * wp.ddot(S, E) * V
+    damage_dissipation_out[i] = dissipated
+    stress[i] = cauchy_stress(F, S)
+    pk1_corrected[i] = F * S * L
+
+
+def launch_stress_residual(model, solver, law, state_in, state_out, time, stepping=True):
+    mat = model.material
+    launch_split(
+        compute_stress_residual,
+        model,
+        solver.threads,
+        inputs=[
+            *kept_law_inputs(model, solver, state_in, state_out),
+            mat.bulk_modulus,
+            mat.shear_modulus,
+            mat.hb_m,
+            mat.hb_s,
+            mat.tensile_strength_ratio,
+            law.residual_cone_slope,
+            int(stepping),
+            float(time),
+        ],
+        outputs=[
+            *kept_law_outputs(solver, state_out),
+            law.residual_plastic_strain,
+            law.residual_last_strain,
+            solver.damage_counter,
+        ],
+    )

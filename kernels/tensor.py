@@ -64,6 +64,10 @@ stress, so the step books
 
 import warp as wp
 
+from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.material import cauchy_stress
+from gpdwarp.kernels.stress import kept_law_inputs, kept_law_outputs, kept_strain_and_onset
+
 wp.set_module_options({"enable_backward": False})
 
 # c_g / c_p: Spheral's crackGrowthMultiplier default, Benz and Asphaug (1994)
@@ -194,3 +198,103 @@ def evaluate_damage_growth(
     """damage_growth over arrays (used by tests)."""
     i = wp.tid()
     damage_out[i] = damage_growth(damage[i], strain[i], increment)
+
+
+# The tensor law's stress pass ----------------------------------------------------------------
+
+
+@wp.kernel
+def compute_stress_tensor(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    damage_in: wp.array[wp.int32],
+    damage_time_in: wp.array[float],
+    damage_dissipation_in: wp.array[float],
+    lame_lambda: float,
+    shear_modulus: float,
+    hb_m: float,
+    hb_s: float,
+    tensile_ratio: float,
+    growth_increment: float,
+    stepping: int,
+    time: float,
+    # outputs
+    deformation_gradient: wp.array[wp.mat33],
+    stress: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    strain_energy: wp.array[float],
+    damage_out: wp.array[wp.int32],
+    damage_time_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
+    tensor_damage: wp.array[wp.mat33],
+    last_strain: wp.array[wp.mat33],
+    damage_counter: wp.array[wp.int32],
+):
+    """Stress of the tensor damage law. Intact particles: elastic, and the Hoek-Brown check (mode as
+    the phase field's). Damaged ones, from the step they fail: the damage tensor grows along this
+    step's tensile principal strains (growth_increment = c_g dt / R_s; updated in place, each
+    particle reads and writes only its own), the stress is that of the degraded energy, and the
+    energy the growth takes out of the explicit step is booked as damage dissipation
+    (kernels/tensor.py, "Energy").
+
+    stepping = 1 in a time step; 0 when the forces are formed at a given state (update_forces):
+    then the damage does not grow and nothing is booked."""
+    i = wp.tid() + particle_offset
+    F, E, S, d_in, E_last = kept_strain_and_onset(
+        i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, particle_correction, particle_sigma_c,
+        particle_breakable, displacement, interaction, damage_in, damage_time_in, lame_lambda, shear_modulus, hb_m,
+        hb_s, tensile_ratio, stepping, time, deformation_gradient, damage_out, damage_time_out, last_strain,
+        damage_counter)
+    L = particle_correction[i]
+    V = particle_volume[i]
+    dissipated = damage_dissipation_in[i]
+    if d_in != 0:
+        D_old = tensor_damage[i]
+        S_old, psi_old = tensor_stress(E, D_old, lame_lambda, shear_modulus)
+        S = S_old
+        psi = psi_old
+        if stepping != 0:
+            D_new = damage_growth(D_old, E, growth_increment)
+            tensor_damage[i] = D_new
+            S, psi = tensor_stress(E, D_new, lame_lambda, shear_modulus)
+            dissipated += (psi_old - psi - 0.5 * wp.ddot(S_old - S, E - E_last)) * V
+        strain_energy[i] = psi * V
+    else:
+        strain_energy[i] = 0.5 * wp.ddot(S, E) * V
+    damage_dissipation_out[i] = dissipated
+    stress[i] = cauchy_stress(F, S)
+    pk1_corrected[i] = F * S * L
+
+
+def launch_stress_tensor(model, solver, law, state_in, state_out, time, dt, stepping=True):
+    mat = model.material
+    launch_split(
+        compute_stress_tensor,
+        model,
+        solver.threads,
+        inputs=[
+            *kept_law_inputs(model, solver, state_in, state_out),
+            mat.shear_modulus,
+            mat.hb_m,
+            mat.hb_s,
+            mat.tensile_strength_ratio,
+            float(law.tensor_growth_rate * dt),
+            int(stepping),
+            float(time),
+        ],
+        outputs=[
+            *kept_law_outputs(solver, state_out),
+            law.tensor_damage,
+            law.tensor_last_strain,
+            solver.damage_counter,
+        ],
+    )

@@ -1,13 +1,17 @@
 """Off-screen renders of a run directory's VTK frames: per-frame PNGs, a crack-evolution strip, a movie.
 
-Particle damage law (`damage` 0/1): damaged particles (damage_mode != 0) are drawn opaque red; intact rock
-is coloured by the axial stress -stress_yy in MPa (compression positive; `color="stress"`, the default) or
-drawn translucent grey (`color="grey"`).
+What a frame's `damage` field is, its damage law says (config.json's `damage_law`: `damage_title` and
+`damage_continuous`, gpdwarp/core/laws/); a run directory without it (written before laws said so) is
+judged by its frames (`fractional_damage`).
 
-Pair damage law (`damage` the broken fraction of a particle's pairs; such frames also carry `facet_mode`):
-intact rock (damage == 0) is drawn translucent, coloured as above (opacity PAIR_INTACT_OPACITY, or the grey
-of `color="grey"`), the damaged particles (damage > 0) opaque, coloured by their broken fraction 0..1 (light
-to dark red, scalar bar "broken fraction of pairs"). Where the frame has frames/cracks_NNNNNN.vtu, every
+A law whose damage is failed or not (`damage` 0/1, the particle law): damaged particles (damage_mode != 0)
+are drawn opaque red; intact rock is coloured by the axial stress -stress_yy in MPa (compression positive;
+`color="stress"`, the default) or drawn translucent grey (`color="grey"`).
+
+A law with a continuous damage (0..1: the pair law's broken fraction of a particle's pairs, the phase
+field's d): intact rock (damage == 0) is drawn translucent, coloured as above (opacity PAIR_INTACT_OPACITY,
+or the grey of `color="grey"`), the damaged particles (damage > 0) opaque, coloured by their damage 0..1
+(light to dark red, the scalar bar titled by the law). Where the frame has frames/cracks_NNNNNN.vtu, every
 broken pair is a crack face: a thin disc of diameter CRACK_DISC_DIAMETER dx at the pair's current midpoint,
 normal to the facet that cut it, blue where the facet is tensile and magenta where it is shear (legend
 lower right; the cut view shows the faces within dx / 2 of the mid-plane); the damaged particles are then
@@ -50,10 +54,10 @@ STRESS_CMAP = "viridis"  # has no red in it, so damaged (red) particles stay unm
 OBLIQUE_DIRECTION = (1.0, 0.75, 1.6)  # camera direction from the specimen centre (x right, y up, z front)
 CUT_TOLERANCE = 1.0e-3
 PARTICLE_DIAMETER = 0.95  # drawn particle diameter / dx
-# pair damage law
+# a continuous damage field (the pair law, the phase field)
 PAIR_INTACT_OPACITY = 0.22  # intact rock translucent, so the damaged particles and crack faces inside show
 PAIR_DAMAGED_DIAMETER = 0.55  # damaged particle diameter / dx where crack faces are drawn, so they show between
-DAMAGE_TITLE = "broken fraction of pairs"
+DAMAGE_TITLE = "damage"  # the scalar bar's title where the run's law gives none
 DAMAGE_SCALARS = "broken fraction"
 DAMAGE_CMAP_RANGE = (0.28, 1.0)  # the part of matplotlib's "Reds" used: light red (few broken) to dark red (all)
 CRACK_DISC_DIAMETER = 0.8  # crack-face disc diameter / dx
@@ -223,9 +227,22 @@ def axial_stress_mpa(mesh, axis: int = 1) -> np.ndarray:
     return -np.asarray(mesh.point_data["stress"], dtype=np.float64)[:, 4 * axis] / 1.0e6
 
 
+def run_damage_field(run_dir: Path) -> dict | None:
+    """What the run's damage law says of its frames' `damage` (config.json `damage_law`: damage_title,
+    damage_continuous), or None for a run directory that does not say."""
+    try:
+        law = json.loads((Path(run_dir) / "config.json").read_text()).get("damage_law")
+    except (OSError, ValueError, AttributeError):
+        return None
+    if isinstance(law, dict) and "damage_continuous" in law:
+        return law
+    return None
+
+
 def fractional_damage(mesh) -> bool:
-    """Whether the frame's `damage` is a broken fraction of pairs (pair law, which also writes `facet_mode`)
-    rather than the particle law's 0/1."""
+    """Whether the frame's `damage` is continuous (0..1) rather than 0/1, judged by the frame alone (for
+    runs whose config.json does not say, run_damage_field): frames with `facet_mode` (the pair law) or
+    with damage values strictly between 0 and 1."""
     if "facet_mode" in mesh.point_data:
         return True
     if "damage" not in mesh.point_data:
@@ -234,9 +251,9 @@ def fractional_damage(mesh) -> bool:
     return bool(np.any((d > 0.0) & (d < 1.0)))
 
 
-def damaged_mask(mesh) -> np.ndarray:
-    """Damaged particles: damage_mode != 0 (particle law), damage > 0 (pair law; the same particles)."""
-    if fractional_damage(mesh):
+def damaged_mask(mesh, continuous: bool | None = None) -> np.ndarray:
+    """Damaged particles: damage > 0 where the damage is continuous, else damage_mode != 0."""
+    if fractional_damage(mesh) if continuous is None else continuous:
         return np.asarray(mesh.point_data["damage"]) > 0.0
     return np.asarray(mesh.point_data["damage_mode"]) != 0
 
@@ -324,7 +341,8 @@ class FrameRenderer:
     """Renders frames of one run with fixed cameras; reuse it for all frames, then close() it."""
 
     def __init__(self, first_mesh, dx: float, *, window_size=(800, 800), color: str = "stress",
-                 clim: tuple[float, float] | None = None, axis: int = 1, show_time: bool = True):
+                 clim: tuple[float, float] | None = None, axis: int = 1, show_time: bool = True,
+                 damage_field: dict | None = None):
         if color not in COLORS:
             raise ValueError(f"color {color!r} is not accepted; accepted: {', '.join(COLORS)}")
         self.pv = _pyvista()
@@ -341,6 +359,8 @@ class FrameRenderer:
         self.plotter.set_background(BACKGROUND)
         self.plotter.enable_parallel_projection()
         self._damage_bar = None
+        # what the damage field is (run_damage_field), or None: judged frame by frame
+        self.damage_field = damage_field
         self.renders = 0
 
     def _cameras(self, points: np.ndarray) -> dict[str, Camera]:
@@ -374,7 +394,7 @@ class FrameRenderer:
 
     def _select(self, mesh, view: str):
         pts = np.asarray(mesh.points, dtype=np.float64)
-        damaged = damaged_mask(mesh)
+        damaged = damaged_mask(mesh, self._continuous(mesh))
         keep = np.ones(len(pts), dtype=bool)
         if view == "cut":
             zref = reference_points(mesh)[:, 2]
@@ -432,9 +452,9 @@ class FrameRenderer:
         """Replace the particle (and crack) actors with those of `mesh` in `view`; returns the label's lines
         after the first."""
         pv, pl = self.pv, self.plotter
-        pair = fractional_damage(mesh)
-        if not pair:
-            cracks = None  # a particle-law frame has no crack faces (a crack file would be stale)
+        continuous = self._continuous(mesh)
+        if not continuous:
+            cracks = None  # a 0/1 damage has no crack faces (a crack file would be stale)
         pts, damaged, keep = self._select(mesh, view)
         size = self.point_size(view)
         intact = keep & ~damaged
@@ -445,14 +465,14 @@ class FrameRenderer:
             pl.remove_actor("intact")
         elif self.color == "stress":
             cloud.point_data[STRESS_NAME] = axial_stress_mpa(mesh, self.axis)[intact]
-            translucent = {"opacity": PAIR_INTACT_OPACITY} if pair else {}
+            translucent = {"opacity": PAIR_INTACT_OPACITY} if continuous else {}
             pl.add_mesh(cloud, name="intact", scalars=STRESS_NAME, cmap=STRESS_CMAP, clim=self.clim,
-                        scalar_bar_args=self._bar_args(pair), **translucent, **common)
+                        scalar_bar_args=self._bar_args(continuous), **translucent, **common)
         else:
             pl.add_mesh(cloud, name="intact", color=INTACT_GREY, opacity=GREY_OPACITY, **common)
-        if pair:
+        if continuous:
             self._add_damage_bar()
-        if broken.any() and pair:
+        if broken.any() and continuous:
             failed = pv.PolyData(pts[broken])
             failed.point_data[DAMAGE_SCALARS] = np.asarray(mesh.point_data["damage"], dtype=np.float64)[broken]
             if cracks is not None:
@@ -466,9 +486,15 @@ class FrameRenderer:
         text = f"\ndamaged {int(broken.sum())} of {int(keep.sum())} particles shown"
         return text + self._draw_cracks(cracks, mesh, view, keep)
 
+    def _continuous(self, mesh) -> bool:
+        """Whether `damage` is continuous: as the run's law says, else as the frame looks."""
+        if self.damage_field is not None:
+            return bool(self.damage_field["damage_continuous"])
+        return fractional_damage(mesh)
+
     def _add_damage_bar(self) -> None:
-        """The broken fraction's scalar bar, once per renderer: it stays for frames without damage, so the
-        images of a pair-law run share one layout."""
+        """The damage's scalar bar, once per renderer: it stays for frames without damage, so the
+        images of a run share one layout."""
         if self._damage_bar is not None:
             return
         pv = self.pv
@@ -503,16 +529,20 @@ class FrameRenderer:
         sampled = f" ({shown} drawn)" if shown < total else ""
         return f"\nbroken pairs{where} {total}{sampled}"
 
-    def _bar_args(self, pair: bool = False) -> dict:
-        """The axial-stress scalar bar; under the pair law in the upper half, the broken fraction's bar below."""
+    def _bar_args(self, continuous: bool = False) -> dict:
+        """The axial-stress scalar bar; beside a continuous damage in the upper half, the damage's bar below."""
         comp = "xyz"[self.axis] * 2
-        y, height = (0.6, 0.28) if pair else (0.2, 0.6)
+        y, height = (0.6, 0.28) if continuous else (0.2, 0.6)
         return dict(title=f"-stress_{comp} [MPa]\ncompression +", vertical=True, color="black",
                     position_x=0.86, position_y=y, width=0.06, height=height, fmt="%.1f",
                     title_font_size=self._font(14), label_font_size=self._font(13))
 
     def _damage_bar_args(self) -> dict:
-        return {"title": DAMAGE_TITLE.replace(" of ", "\nof "), "vertical": True, "color": "black",
+        title = (self.damage_field or {}).get("damage_title") or DAMAGE_TITLE
+        words = title.split()
+        if len(words) > 2:  # two lines: the bar is narrow
+            title = " ".join(words[: len(words) // 2]) + "\n" + " ".join(words[len(words) // 2:])
+        return {"title": title, "vertical": True, "color": "black",
                 "position_x": 0.86, "position_y": 0.2, "width": 0.06, "height": 0.28, "fmt": "%.1f", "n_labels": 6,
                 "title_font_size": self._font(14), "label_font_size": self._font(13)}
 
@@ -596,7 +626,8 @@ def make_renderer(run_dir: Path, frames: list[FrameInfo], *, window_size=(800, 8
     dx = run_dx(run_dir, first)
     if clim is None and color == "stress":
         clim = stress_limits((read_frame(f.path) for f in evenly_spaced(frames, clim_samples)), axis)
-    return FrameRenderer(first, dx, window_size=window_size, color=color, clim=clim, axis=axis)
+    return FrameRenderer(first, dx, window_size=window_size, color=color, clim=clim, axis=axis,
+                         damage_field=run_damage_field(run_dir))
 
 
 def render_frames(renderer: FrameRenderer, frames: list[FrameInfo], views, out_dir: Path) -> dict[str, list[Path]]:

@@ -104,7 +104,8 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
                 mesh, cracks = F.read_frame(frame.path), F.read_cracks(frame)
                 if renderer is None:
                     renderer = F.FrameRenderer(mesh, F.run_dx(run_dir, mesh), window_size=window_size, color=color,
-                                               clim=material_stress_limits(run_dir))
+                                               clim=material_stress_limits(run_dir),
+                                               damage_field=F.run_damage_field(run_dir))
                 pngs = {}
                 for view in views:
                     path = F.frame_png(out, view, frame)

@@ -16,7 +16,7 @@ import numpy as np
 from gpdwarp.core.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
 from gpdwarp.core.material import Material
 from gpdwarp.core.params import Param, ParameterError
-from gpdwarp.core.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
+from gpdwarp.core.laws import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 from gpdwarp.parts.bend import (first_wave_arrival, notched_semicircular_bend, nscb_toughness, rigid_contact_zone,
                                 summarize_bend)
 from gpdwarp.parts.crack import CrackTracker, summarize_crack

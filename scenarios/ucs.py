@@ -4,7 +4,7 @@ Table 2 material, Weibull particle strength (shape omega, scale sigma_c = 200 MP
 platen fixed and one moving at `speed` (strain rate = speed / 0.06 m). The stress is that
 on the moving platen. The run stops once the stresses on both platens have fallen below
 stop_ratio x peak and the fragment count has not changed for settle_time, or at strain_cap.
-What a failure does is `damage_law`'s: particle (the default), pair, phasefield, residual or tensor (docs/fracture.md).
+What a failure does is `damage_law`'s (gpdwarp/core/laws/, docs/fracture.md); none: elastic rock.
 """
 
 import numpy as np
@@ -12,12 +12,13 @@ import numpy as np
 from gpdwarp.core.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
 from gpdwarp.core.material import Material
 from gpdwarp.core.params import Param
-from gpdwarp.core.solver import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
+from gpdwarp.core.laws import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW
 from gpdwarp.parts.fracture import FractureProbe, summarize_fracture
 from gpdwarp.parts.shpb import (DEFAULT_INCIDENT_BAR, DEFAULT_TRANSMITTED_BAR, Pulse, default_rise, force_balance,
                                 prism_between_bars)
-from gpdwarp.parts.uniaxial import PAPER_PRISM, check_spacing, platen_layers, prism_between_platens, spacing_param
-from gpdwarp.run.scene import Scene, placement_of, placement_params, register
+from gpdwarp.parts.uniaxial import (PAPER_PRISM, check_spacing, fit_elastic_constants, platen_layers,
+                                   prism_between_platens, spacing_param)
+from gpdwarp.run.scene import Scene, check_law_options, placement_of, placement_params, register
 
 SIZE = PAPER_PRISM
 # The platen's speed ramp (docs/fracture.md, "Loading"): as long as it can be while the platen
@@ -34,6 +35,8 @@ SIZE = PAPER_PRISM
 EXPECTED_PEAK_STRAIN = 0.004
 RAMP_OVER_PEAK_TIME = 2.0
 MAX_RAMP_TIME = 30.0e-6
+# the parameters that are options of the damage laws (GPDSolver passes each to the laws that have it)
+LAW_OPTIONS = ("crack_tracking",)
 
 
 @register
@@ -70,6 +73,7 @@ class UCS(Scene):
 
     def check(self):
         check_spacing(self.p["dx"], SIZE)
+        check_law_options(self.p, LAW_OPTIONS)
 
     @property
     def ramp_time(self):
@@ -126,7 +130,7 @@ class UCS(Scene):
         model = builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
         self.fracture = FractureProbe(model, fragment_interval=min(5.0e-6, self._peak_time_estimate / 40.0),
                                       damage_law=self.p["damage_law"])
-        return model, {"damage": True, "damage_law": self.p["damage_law"], "crack_tracking": self.p["crack_tracking"]}
+        return model, {"damage": True, "damage_law": self.p["damage_law"], **check_law_options(self.p, LAW_OPTIONS)}
 
     def measure(self, model, host, time):
         row = self.probe.measure(model, host, time)
@@ -155,6 +159,13 @@ class UCS(Scene):
             speed = self.p["speed"] * (1.0 if ramp <= 0.0 or t_peak >= ramp else t_peak / ramp)
             out["platen_speed_at_peak"] = speed
             out["strain_rate_at_peak"] = speed / SIZE[1]
+        # the elastic constants of the rock before it failed (fit_elastic_constants' window over the
+        # rows before the first failure, up to the expected peak strain): under damage_law = none
+        # they are ucs-elastic's, measured at this scene's loading rate
+        elastic = fit_elastic_constants([r for r in history if r["damaged_fraction"] == 0.0
+                                         and r["compressive_strain"] <= EXPECTED_PEAK_STRAIN], self.probe.axis)
+        out["youngs_modulus_measured"] = elastic["youngs_modulus"]
+        out["poisson_ratio_measured"] = elastic["poisson_ratio"]
         out["seed"] = self.p["seed"]
         out["weibull_scale"] = self.weibull_scale
         out["ramp_time"] = ramp

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from gpdwarp.kernels.damage import evaluate_failure_mode, evaluate_hoek_brown_index
+from gpdwarp.kernels.material import evaluate_failure_mode, evaluate_hoek_brown_index
 
 SIGMA_C, M, S = 200.0e6, 25.0, 0.86
 

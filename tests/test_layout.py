@@ -142,3 +142,79 @@ def test_the_checker_sees_an_upward_import_and_a_cycle(tmp_path):
     b.write_text("import gpdwarp.core.state as s\n")
     assert imports(a, "gpdwarp.core.state", known) == {"gpdwarp.core.model"}
     assert imports(b, "gpdwarp.core.model", known) == {"gpdwarp.core.state"}
+
+
+# Damage laws (README, ARCHITECTURE: "Where a law lives"). A law is named only in its own module under
+# gpdwarp/core/laws/ (and the registry there); scenes and studies may name laws as parameter values
+# (which law a case runs), everything else asks the law: no comparison with a law's name anywhere, no
+# law name at all in the kernels, core, parts, run and render, and no integer law codes.
+LAW_HOME = "gpdwarp/core/laws/"
+DECLARING_LAYERS = ("scenarios", "studies")
+# kernels/stress.py holds what all laws share: it may import only these kernel modules
+SHARED_KERNELS = {"gpdwarp.kernels.launch", "gpdwarp.kernels.material", "gpdwarp.kernels.sph"}
+
+
+def law_names() -> set[str]:
+    from gpdwarp.core.laws import DAMAGE_LAWS
+
+    # "none" (elastic rock) is also the parameters' word for a default: not checked
+    return set(DAMAGE_LAWS) - {"none"}
+
+
+def law_name_uses(path: Path, layer_name: str, names: set[str]) -> list[str]:
+    """Where the file names a damage law: comparisons with a law's name, law names outside dict keys
+    (outside scenes and studies), and the integer code `damage_law_code`."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    keys = {id(k) for node in ast.walk(tree) if isinstance(node, ast.Dict) for k in node.keys if k is not None}
+    label = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path.name
+    found = []
+
+    def is_name(node) -> bool:
+        if isinstance(node, ast.Constant):
+            return node.value in names
+        return isinstance(node, (ast.Tuple, ast.List, ast.Set)) and any(is_name(e) for e in node.elts)
+
+    compared = {id(o) for node in ast.walk(tree) if isinstance(node, ast.Compare)
+                for o in (node.left, *node.comparators)}
+    for node in ast.walk(tree):
+        where = f"{label}:{getattr(node, 'lineno', '?')}"
+        if "damage_law_code" in (getattr(node, "id", None), getattr(node, "attr", None)):
+            found.append(f"{where}: damage_law_code")
+        elif isinstance(node, ast.Compare) and any(is_name(o) for o in (node.left, *node.comparators)):
+            found.append(f"{where}: compares with a law's name")
+        elif (isinstance(node, ast.Constant) and node.value in names and id(node) not in keys | compared
+              and layer_name not in DECLARING_LAYERS):
+            found.append(f"{where}: names the law {node.value!r}")
+    return found
+
+
+def test_only_a_laws_own_module_names_it():
+    mods, _ = graph()
+    names = law_names()
+    assert {"particle", "pair", "phasefield", "residual", "tensor"} <= names
+    found = []
+    for name, path in mods.items():
+        # the laws' own modules, and the kernel package's list of its files (named after the laws they hold)
+        if str(path.relative_to(ROOT)).startswith(LAW_HOME) or name == "gpdwarp.kernels":
+            continue
+        found += law_name_uses(path, layer(name), names)
+    for path in sorted((ROOT / "tests").glob("*.py")):
+        found += [f for f in law_name_uses(path, "tests", names) if f.endswith("damage_law_code")]
+    assert not found, "damage laws named outside their modules:\n" + "\n".join(found)
+
+
+def test_the_law_check_sees_a_chain_and_a_code(tmp_path):
+    """The rule above can fail: a comparison with a law's name and an integer code, not a dict key."""
+    bad = tmp_path / "probe.py"
+    bad.write_text('def f(law, solver):\n    if law == "pair":\n        return solver.damage_law_code\n'
+                   '    return {"particle": 1}\n')
+    found = law_name_uses(bad, "parts", {"pair", "particle"})
+    assert len(found) == 2 and "compares" in found[0] and "damage_law_code" in found[1], found
+
+
+def test_shared_stress_kernels_import_no_law():
+    """kernels/stress.py keeps what all laws share (about 450 lines at most) and imports no law's kernels."""
+    mods, edges = graph()
+    stress = "gpdwarp.kernels.stress"
+    assert edges[stress] <= SHARED_KERNELS, edges[stress] - SHARED_KERNELS
+    assert len(mods[stress].read_text().splitlines()) <= 450

@@ -9,10 +9,11 @@ import warp as wp
 from gpdwarp import Material
 from gpdwarp.parts.fragments import BondFragmentCounter
 from gpdwarp.kernels import pairs as pair_kernels
-from gpdwarp.kernels.pairs import FACET_MOMENT_DENSITY, NO_FACET
+from gpdwarp.kernels.facets import NO_FACET
+from gpdwarp.kernels.pairs import FACET_MOMENT_DENSITY
 from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.ucs import UCS
-from gpdwarp.studies.verification import break_pairs, notched_bar, single_defect
+from gpdwarp.studies.verification import notched_bar, single_defect
 from helpers import block, reference_positions, set_displacement
 
 MAT = Material()
@@ -96,7 +97,7 @@ def cut_block(normal_axis: int = 0):
     cross = (X[owner, normal_axis] - mid) * (X[idx, normal_axis] - mid) < 0
     n = np.zeros(3)
     n[normal_axis] = 1.0
-    break_pairs(solver, np.flatnonzero(cross), facet=0, normal=n)
+    solver.law.break_pairs(np.flatnonzero(cross), facet=0, normal=n)
     return model, solver, X, X[:, normal_axis] < mid
 
 
@@ -140,7 +141,7 @@ def test_single_defect_arrests_under_the_pair_law_and_cascades_under_the_particl
       failed, 5 dx and more away, before 60 MPa, well under the 92 MPa of the pair law's check."""
     r = single_defect("pair", 92.0e6)
     stress, failed, distance, solver = r["stress"], r["failed"], r["distance"], r["solver"]
-    broken = np.count_nonzero(solver.pair_softening.numpy()[: solver.model.pair_count] >= 1.0)
+    broken = np.count_nonzero(solver.law.pair_softening.numpy()[: solver.model.pair_count] >= 1.0)
     print(f"pair law at {stress / 1e6:.1f} MPa: {failed.sum()} particles with a facet, farthest "
           f"{distance[failed].max():.1f} dx, {broken} listed pair entries broken")
     assert stress >= 92.0e6 and distance[failed].max() <= 5.0
@@ -160,7 +161,7 @@ def test_notched_bar_breaks_along_one_mode_I_crack():
     asserted: the weight changes free less than the budget (docs/fracture.md, 'The pair law')."""
     r = notched_bar()
     model, solver, state, dissipated, X = r["model"], r["solver"], r["state"], r["dissipated"], r["reference_positions"]
-    q = solver.pair_softening.numpy()[: model.pair_count]
+    q = solver.law.pair_softening.numpy()[: model.pair_count]
     owner, idx = expanded_pairs(model)
     broken = q >= 1.0
     crosses = (X[owner, 0] - 0.030) * (X[idx, 0] - 0.030) < 0
@@ -181,7 +182,7 @@ def test_bond_fragments_are_components_over_unbroken_pairs():
     a particle whose every pair is broken as well is debris below the 10-particle minimum, and a
     fragment of one particle from a minimum of 1. Pairs whose cohesion is not spent (q < 1) bind."""
     model, solver, X, left = cut_block(normal_axis=1)
-    q = solver.pair_softening.numpy()[: model.pair_count].copy()
+    q = solver.law.pair_softening.numpy()[: model.pair_count].copy()
     counter = BondFragmentCounter(model)
     two = counter(q)
     assert two["count"] == 2
@@ -211,7 +212,7 @@ def test_pair_law_run_writes_crack_points_and_fractional_damage(tmp_path):
     cracks = sorted((out / "frames").glob("cracks_*.vtu"))
     assert len(cracks) == len(frames) and (out / "cracks.pvd").is_file()
     last = meshio.read(cracks[-1])
-    q = run.solver.pair_softening.numpy()[: run.model.pair_count]
+    q = run.solver.law.pair_softening.numpy()[: run.model.pair_count]
     assert len(last.points) == np.count_nonzero(q >= 1.0) // 2 > 0
     np.testing.assert_allclose(np.linalg.norm(last.point_data["normal"], axis=1), 1.0, rtol=1e-5)
     assert set(np.unique(last.point_data["mode"])) <= {1, 2}
@@ -222,4 +223,4 @@ def test_pair_law_run_writes_crack_points_and_fractional_damage(tmp_path):
 
 def solver_pairs_unassigned_but_broken(solver):
     p = solver.model.pair_count
-    return (solver.pair_softening.numpy()[:p] > 0) & (solver.pair_facet.numpy()[:p] == NO_FACET)
+    return (solver.law.pair_softening.numpy()[:p] > 0) & (solver.law.pair_facet.numpy()[:p] == NO_FACET)

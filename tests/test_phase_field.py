@@ -52,10 +52,10 @@ def test_damage_profile_decays_over_the_length_scale():
     layer = np.round(X[:, 0] / dx - 0.5).astype(int)
     interior = (np.round(X[:, 1] / dx - 0.5) == 3) & (np.round(X[:, 2] / dx - 0.5) == 3)
     H = np.where(layer == 10, 1.0e3, 0.0).astype(np.float32)
-    solver.phase_driving.assign(H)
+    solver.law.phase_driving.assign(H)
     for _ in range(100):
-        pf.launch_phase_field(model, solver)
-    d = solver.phase_damage.numpy()
+        pf.launch_phase_field(model, solver, solver.law)
+    d = solver.law.phase_damage.numpy()
     profile = np.array([d[interior & (layer == k)].mean() for k in range(20)])
     assert profile[10] > 0.99 and profile.max() <= 1.0
     np.testing.assert_allclose(profile[11:15], profile[9:5:-1], rtol=1e-4)
@@ -73,7 +73,7 @@ def test_notched_bar_breaks_along_one_band():
     87 mJ against 10.6 mJ, docs/fracture.md)."""
     r = notched_bar(damage_law="phasefield")
     model, solver, state, X = r["model"], r["solver"], r["state"], r["reference_positions"]
-    d = solver.phase_damage.numpy()
+    d = solver.law.phase_damage.numpy()
     crack = d >= pf.CRACK_DAMAGE
     probe = FractureProbe(model, 1.0, damage_law="phasefield")
     pieces = probe.fragments({"particle_damage": state.particle_damage.numpy(), "phase_damage": d})

@@ -280,7 +280,9 @@ def test_pair_law_renders_draw_damage_and_crack_faces(pair_run, tiny_run, tmp_pa
         damaged = r.plotter.actors["damaged"]
         assert damaged.GetProperty().GetOpacity() == 1.0 and tuple(damaged.mapper.scalar_range) == (0.0, 1.0)
         assert damaged.mapper.dataset.n_points == int((np.asarray(mesh.point_data["damage"]) > 0).sum())
-        assert F.DAMAGE_TITLE.replace(" of ", "\nof ") in r.plotter.scalar_bars
+        # the scalar bar is titled as the run's law says (config.json damage_law), over two lines
+        assert F.run_damage_field(pair_run)["damage_title"] == "broken fraction of pairs"
+        assert "broken fraction\nof pairs" in r.plotter.scalar_bars
     tiny_frames = F.list_frames(tiny_run)
     with F.make_renderer(tiny_run, tiny_frames, window_size=SMALL) as r:
         img = r.render(F.read_frame(tiny_frames[-1].path), "front", 0.0, cracks=cracks)

@@ -8,7 +8,7 @@ import warp as wp
 
 from gpdwarp import Material
 from gpdwarp.kernels import residual as rk
-from gpdwarp.kernels.pairs import RESIDUAL_FRICTION
+from gpdwarp.kernels.material import RESIDUAL_FRICTION
 from gpdwarp.run.checkpoint import solver_arrays
 from helpers import block, reference_positions, set_displacement
 
@@ -120,7 +120,7 @@ def test_failed_block_in_the_solver_returns_and_books_what_it_frees():
     analytic one and a solver array, so a checkpoint keeps it (gpdwarp/run/checkpoint.py solver_arrays)."""
     dx, e = 2.0e-3, 1.0e-3
     model, solver = block((0.012, 0.012, 0.012), dx, "cpu", damage=True, damage_law="residual")
-    assert solver.damage_law_code == 4
+    assert solver.damage_law == "residual"
     X = reference_positions(model)
     state = model.state()
     state.particle_damage.fill_(2)

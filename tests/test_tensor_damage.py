@@ -191,14 +191,14 @@ def test_damaged_block_in_the_solver_books_what_growth_frees_and_keeps_D():
     a solver array, so a checkpoint keeps it."""
     dx, e = 2.0e-3, 1.0e-3
     model, solver = block((0.012, 0.012, 0.012), dx, "cpu", damage=True, damage_law="tensor")
-    assert solver.damage_law_code == 5
+    assert solver.damage_law == "tensor"
     X = reference_positions(model)
     state = model.state()
     state.particle_damage.fill_(1)
     state.particle_damage_time.fill_(0.0)
     D = np.zeros((model.particle_count, 3, 3), np.float32)
     D[:, 0, 0] = 1.0
-    solver.tensor_damage.assign(D)
+    solver.law.tensor_damage.assign(D)
     u = np.zeros_like(X)
     u[:, 0] = e * X[:, 0]
     set_displacement(state, u)

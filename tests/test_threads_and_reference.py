@@ -32,9 +32,12 @@ def test_bit_identical_for_one_and_two_threads(law):
     assert np.count_nonzero(one["particle_damage"]) > 0 and s1.contact_active  # damage and contact exercised
     for name in one:
         assert np.array_equal(one[name], two[name]), name
-    for name in ("pair_broken", "pair_weight", "pair_softening", "pair_facet", "particle_facet_normal", "phase_damage",
-                 "phase_driving"):
-        assert np.array_equal(getattr(s1, name).numpy(), getattr(s2, name).numpy()), name
+    # every array of the solver and its law (the pair law's weights, softening and facets, the phase field's
+    # damage and driving force, the cut pairs)
+    arrays1, arrays2 = s1.arrays(), s2.arrays()
+    assert arrays1.keys() == arrays2.keys() and "pair_broken" in arrays1
+    for name in arrays1:
+        assert np.array_equal(arrays1[name].numpy(), arrays2[name].numpy()), name
 
 
 def test_numpy_reference_matches_warp_forces(rng):

@@ -11,7 +11,7 @@ NOT part of the package. Runs, each in a fresh process (two at a time, one threa
 - nscb at dx 1.5 mm under the three laws.
 Material constants are changed by giving the scene a modified Material (gpdwarp.parts.uniaxial builds the
 prism with Material() unless told otherwise), the friction through kernels/pairs.py RESIDUAL_FRICTION
-(read at every launch), the phase-field length through gpdwarp/core/solver.py PHASE_FIELD_LENGTH_RATIO.
+(read at every launch), the phase-field length through gpdwarp/core/laws/phasefield.py PHASE_FIELD_LENGTH_RATIO.
 
     .venv/bin/python docs/experiments/damage_laws.py [--quick] [--out docs/experiments/damage_laws.md]
     # about 40 minutes on 2 cores; --quick: the ucs cases at dx 5 mm only (two minutes)
@@ -33,7 +33,7 @@ def ucs_case(label: str, params: dict, material: dict | None = None, friction: f
     import warp as wp
 
     wp.config.quiet = True
-    from gpdwarp import uniaxial
+    from gpdwarp.parts import uniaxial
     from gpdwarp.kernels import pairs
     from gpdwarp.core.material import Material
     from gpdwarp.run.runner import Run
@@ -44,9 +44,9 @@ def ucs_case(label: str, params: dict, material: dict | None = None, friction: f
     if friction is not None:
         pairs.RESIDUAL_FRICTION = friction
     if length_ratio is not None:
-        from gpdwarp import solver
+        from gpdwarp.core.laws import phasefield
 
-        solver.PHASE_FIELD_LENGTH_RATIO = length_ratio
+        phasefield.PHASE_FIELD_LENGTH_RATIO = length_ratio
     t0 = time.perf_counter()
     run = Run(UCS(params), None, quiet=True)
     s = run.execute()
@@ -104,7 +104,7 @@ def nscb_case(law: str, dx: float = 1.5e-3) -> dict:
     import warp as wp
 
     wp.config.quiet = True
-    from gpdwarp.run.recorders import particle_pair_damage
+    from gpdwarp.core.laws import law_class
     from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.nscb import NSCB
 
@@ -115,7 +115,7 @@ def nscb_case(law: str, dx: float = 1.5e-3) -> dict:
     if law == "phasefield":
         crack = host["phase_damage"] >= 0.95
     elif law == "pair":
-        crack = particle_pair_damage(run.model, host)[0] >= 0.5
+        crack = law_class("pair").damage_field(run.model, host) >= 0.5
     else:
         crack = host["particle_damage"] != 0
     volume = run.model.particle_count * run.model.dx**3

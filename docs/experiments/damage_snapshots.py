@@ -78,9 +78,9 @@ def main():
             intact = value < 0.95
             share = f"fully damaged (d >= 0.95) {100 * np.mean(~intact):.1f}%, d >= 0.5 {100 * np.mean(value >= 0.5):.1f}%"
         elif args.law == "pair":
-            from gpdwarp.run.recorders import particle_pair_damage
+            from gpdwarp.core.laws import law_class
 
-            value = particle_pair_damage(model, host)[0]
+            value = law_class("pair").damage_field(model, host)
             intact = value < 1.0
             q = host["pair_softening"]
             share = f"broken pairs {100 * np.mean(q >= 1.0):.1f}%, facets {100 * np.mean(host['particle_damage'] != 0):.1f}%"

@@ -17,7 +17,7 @@ wp.config.quiet = True
 
 from gpdwarp.kernels import contact as contact_kernels
 from gpdwarp.kernels import forces as force_kernels
-from gpdwarp.kernels import stress as stress_kernels
+from gpdwarp.kernels import damage as damage_kernels
 from gpdwarp.scenarios.ucs import UCS
 from gpdwarp.core.solver import GPDSolver  # noqa: E402
 
@@ -46,7 +46,7 @@ for threads in (1, 2):
     solver.contact_active = True
     for name, fn in (
         ("forces", lambda: force_kernels.launch_forces(model, solver, a, a.particle_force)),
-        ("stress", lambda: stress_kernels.launch_stress(model, solver, a, b, 0.0, 0.0)),
+        ("stress", lambda: damage_kernels.launch_stress(model, solver, solver.law, a, b, 0.0, 0.0)),
         ("particle contact", lambda: contact_kernels.launch_particle_contact(model, solver, a)),
     ):
         t = best(fn)

@@ -2,8 +2,9 @@
 
 kernels/forces.py compiles without the cap that Warp's default CPU flags put on LLVM's SLP
 vectoriser (`-mllvm=-slp-recursion-max-depth=4`) and at -O3; this script checks whether the
-other two pair kernels of a step would gain from the same: it loads copies of kernels/stress.py
-and kernels/contact.py with the options changed (and one copy unchanged, a control for code
+other two pair kernels of a step would gain from the same: it loads copies of kernels/damage.py
+(the default law's stress pass with the damage check; kernels/stress.py until the laws had homes of
+their own) and kernels/contact.py with the options changed (and one copy unchanged, a control for code
 placement and the hour's noise) and times them in turn against the committed ones (which keep
 Warp's defaults) on the bench's 60k specimen under uniform strain, on 1 or 2 threads.
 
@@ -19,7 +20,7 @@ import warp as wp
 
 wp.config.quiet = True
 
-from gpdwarp.kernels import contact, stress  # noqa: E402
+from gpdwarp.kernels import contact, damage  # noqa: E402
 from gpdwarp.kernels.forces import CPU_COMPILER_FLAGS  # noqa: E402
 from gpdwarp.core.solver import GPDSolver  # noqa: E402
 from timing import best, strained_specimen  # noqa: E402  (docs/experiments/timing.py)
@@ -31,10 +32,10 @@ VARIANTS = {
     "-O3": {"optimization_level": 3},
 }
 tmp = Path(tempfile.mkdtemp())
-variants = {"committed (Warp's defaults)": (stress, contact)}
+variants = {"committed (Warp's defaults)": (damage, contact)}
 for k, (label, options) in enumerate(VARIANTS.items()):
     loaded = []
-    for module in (stress, contact):
+    for module in (damage, contact):
         source = Path(module.__file__).read_text()
         assert COMMITTED in source, f"{module.__name__} no longer sets its module options as this script expects"
         name = f"{module.__name__.rsplit('.', 1)[1]}_variant_{k}"
@@ -47,7 +48,6 @@ for k, (label, options) in enumerate(VARIANTS.items()):
 
 threads = int(sys.argv[1]) if len(sys.argv) > 1 else 1
 model, fracture, a = strained_specimen(threads=threads, random_velocities=False)
-elastic = GPDSolver(model, damage=False, threads=threads)
 b = model.state()
 fracture.contact_active = True
 dt = fracture.stable_time_step()
@@ -55,8 +55,8 @@ t_new = a.time + dt
 times = {}
 for _ in range(4):
     for label, (s, c) in variants.items():
-        for kernel, fn in (("stress with the damage check", lambda: s.launch_stress(model, fracture, a, b, t_new, dt)),
-                           ("stress, elastic", lambda: s.launch_stress(model, elastic, a, b, t_new, dt)),
+        for kernel, fn in (("stress with the damage check",
+                            lambda: s.launch_stress(model, fracture, fracture.law, a, b, t_new, dt)),
                            ("particle contact", lambda: c.launch_particle_contact(model, fracture, b))):
             times.setdefault(kernel, {}).setdefault(label, []).append(best(fn))
 labels = list(variants)

@@ -30,7 +30,6 @@ MARKS = (110.0e6, 130.0e6, 150.0e6)
 def case(law: str, release: float, max_failed: int = 500, speed: float = 0.4) -> list[tuple]:
     from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.ucs import UCS
-    from gpdwarp.studies.verification import break_pairs
 
     run = Run(UCS({"omega": None, "speed": speed, "damage_law": law}), None, quiet=True)
     model, solver = run.model, run.solver
@@ -49,7 +48,7 @@ def case(law: str, release: float, max_failed: int = 500, speed: float = 0.4) ->
         state.particle_damage_time.numpy()[pore] = float(state.time) if hasattr(state, "time") else 0.0
         if law == "pair":
             own = np.arange(off[pore], off[pore + 1])
-            break_pairs(solver, np.concatenate([own, model.pair_twin.numpy()[own]]), pore)
+            solver.law.break_pairs(np.concatenate([own, model.pair_twin.numpy()[own]]), pore)
         else:
             solver.reset_caches(state)
         solver.update_forces(state)

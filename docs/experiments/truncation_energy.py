@@ -24,7 +24,6 @@ import warp as wp
 
 from gpdwarp.kernels import correction as correction_kernels
 from gpdwarp.kernels import damage as damage_kernels
-from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.scenarios.ucs import UCS
 from gpdwarp.core.solver import GPDSolver
 
@@ -45,11 +44,11 @@ while a.time < T_END:
         damage_before = b.particle_damage.numpy().copy()
         counter = wp.clone(solver.damage_counter)
         # what the next step does first: interaction factors at its time, then the flagged corrections
-        damage_kernels.launch_interaction_factor(model, solver, b, b.time + dt)
+        damage_kernels.launch_interaction_factor(model, solver, solver.law, b, b.time + dt)
         correction_kernels.launch_correction(model, solver)
         dirty = wp.clone(solver.particle_dirty)
         wp.copy(scratch.particle_displacement, b.particle_displacement)  # the stress kernel reads the output state's
-        stress_kernels.launch_stress(model, solver, b, scratch, b.time, 0.0)
+        damage_kernels.launch_stress(model, solver, solver.law, b, scratch, b.time, 0.0)
         wp.copy(solver.particle_dirty, dirty)
         wp.copy(solver.damage_counter, counter)
         keep = damage_before == 0  # intact particles: no release in progress changes their energy

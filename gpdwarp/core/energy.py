@@ -85,7 +85,8 @@ CONTACT_ENERGY_EVERY = 5
 class EnergyLedger:
     """The energy balance of a run, read off host copies of the state at every record.
 
-        kinetic + strain + contact + viscous, hourglass and damage dissipation
+        kinetic + strain + contact + viscous, hourglass and damage dissipation (+ the law's own
+        terms, DamageLaw.ledger_terms: friction work)
             = initial energy + external work + re-forming energy
 
     Damage dissipation is booked per particle on the step path (State.particle_damage_dissipation,
@@ -107,9 +108,13 @@ class EnergyLedger:
     only grows, and the two are the same.
     """
 
-    def __init__(self, model, reference_bonded: bool = False):
+    def __init__(self, model, law=None):
         self.model = model
-        self.reference_bonded = reference_bonded
+        # particle contact skips every reference pair under a law that keeps them bonded
+        self.reference_bonded = bool(law is not None and law.reference_pairs_bonded)
+        # the law's own energy terms (DamageLaw.ledger_terms: friction work, ...), tracked beside
+        # the damage dissipation
+        self._law_terms = law.ledger_terms if law is not None else None
         self.initial_energy: float | None = None
         self.supplied = 0.0  # initial energy + external work at the last measure [J]
         self.supplied_max = 0.0  # its largest value so far [J]
@@ -123,6 +128,7 @@ class EnergyLedger:
         energy: the terms of energies(); particle_contact: the solver's particle contact is on.
         """
         damage_dissipation = float(np.sum(host["particle_damage_dissipation"], dtype=np.float64))
+        law_terms = self._law_terms(host) if self._law_terms is not None else {}
         if not particle_contact:
             self.pair_contact = 0.0
         elif self.records % CONTACT_ENERGY_EVERY == 0:
@@ -134,7 +140,7 @@ class EnergyLedger:
         cylinder_contact = cylinder_contact_energy(self.model, host)
         tracked = (energy["kinetic_energy"] + energy["strain_energy"] + energy["contact_energy"]
                    + energy["viscous_dissipation"] + energy["hourglass_dissipation"]
-                   + damage_dissipation + pair_contact + cylinder_contact)
+                   + damage_dissipation + pair_contact + cylinder_contact + sum(law_terms.values()))
         reform = float(np.sum(host["particle_reform_energy"], dtype=np.float64))
         if self.initial_energy is None:
             self.initial_energy = tracked - energy["external_work"] - reform
@@ -144,6 +150,7 @@ class EnergyLedger:
         return {
             "reform_energy": reform,
             "damage_dissipation": damage_dissipation,
+            **law_terms,
             "particle_contact_energy": pair_contact,
             "cylinder_contact_energy": cylinder_contact,
             "energy_excess": excess,

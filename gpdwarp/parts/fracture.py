@@ -3,10 +3,11 @@
 Definitions (also in docs/fracture.md):
 - damaged fraction: the share of particles that have failed: met their criterion (under the
   pair law: have a crack facet; under the particle law: were released).
-- broken-pair fraction (pair law): the share of neighbour pairs whose cohesion is spent (q = 1);
-  (phase field) whose either end is crack (damage >= 0.95); (residual law) with a failed end
-  (a failed particle has no cohesion left, only friction); (tensor law) whose either end is
-  damaged along the pair's reference direction n, n . D . n >= 0.95.
+- broken-pair fraction (laws with a bond graph): the share of neighbour pairs the law counts as
+  broken (DamageLaw.pair_state): under the pair law those whose cohesion is spent (q = 1); under
+  the phase field those whose either end is crack (damage >= 0.95); under the residual law those
+  with a failed end (a failed particle has no cohesion left, only friction); under the tensor law
+  those whose either end is damaged along the pair's reference direction n, n . D . n >= 0.95.
 - crack initiation: the first record at which the damaged fraction reaches
   INITIATION_FRACTION (0.1% of the particles; a single weak particle failing is noise, a
   cluster of them is a crack). The first failure of any particle is reported too.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gpdwarp.core.laws import law_class
 from gpdwarp.parts.fragments import DEFAULT_MIN_FRACTION, BondFragmentCounter, FragmentCounter
 
 INITIATION_FRACTION = 1.0e-3
@@ -51,27 +53,20 @@ def broken_pairs_by_mode(q: np.ndarray, mode: np.ndarray) -> tuple[float, float,
 class FractureProbe:
     """Damage fractions every record; fragments every `fragment_interval` [s] of simulated time.
 
-    damage_law: "pair", "phasefield", "residual" or "tensor" (fragments over the bond graph,
-    BondFragmentCounter; under the phase field a pair is broken when either end is crack, damage >=
-    CRACK_DAMAGE, under the residual law when either end has failed, so that the fragments are the
-    components of intact particles over pairs of intact particles, under the tensor law when either
-    end's damage along the pair's reference direction, n . D . n, is >= CRACK_DAMAGE) or "particle"
-    (intact particles over uncut pairs, FragmentCounter).
+    damage_law: the law's name. A law with a bond graph (DamageLaw.bond_graph) has its fragments
+    counted over the pairs it has not broken (DamageLaw.pair_state; BondFragmentCounter); a law that
+    releases particles over the intact particles and the pairs no released particle cuts
+    (FragmentCounter).
     """
 
-    def __init__(self, model, fragment_interval: float, damage_law: str = "pair",
+    def __init__(self, model, fragment_interval: float, damage_law: str,
                  min_fraction: float = DEFAULT_MIN_FRACTION):
         self.damage_law = damage_law
-        self.bond_graph = damage_law in ("pair", "phasefield", "residual", "tensor")
+        self.law = law_class(damage_law)
+        self.model = model
+        self.bond_graph = self.law.bond_graph
         self.pair_count = model.pair_count
         self.counter = BondFragmentCounter(model) if self.bond_graph else FragmentCounter(model, min_fraction)
-        off = model.neighbour_offsets.numpy()
-        self._owner = np.repeat(np.arange(model.particle_count), np.diff(off))
-        self._neighbour = model.neighbour_indices.numpy()[: model.pair_count]
-        if damage_law == "tensor":
-            X = model.reference_positions_host.astype(np.float64)
-            e = X[self._neighbour] - X[self._owner]
-            self._direction = (e / np.linalg.norm(e, axis=1)[:, None]).astype(np.float32)
         self.fragment_interval = fragment_interval
         self._next = 0.0
         self.last = {"labels": np.full(model.particle_count, 0, np.int32), "count": 1, "volumes": []}
@@ -79,30 +74,7 @@ class FractureProbe:
 
     def pair_state(self, host: dict) -> tuple[np.ndarray, np.ndarray]:
         """Bond-graph laws: each listed pair's softening (broken at 1) and the mode (1, 2) of what broke it."""
-        damage = host["particle_damage"]
-        if self.damage_law == "pair":
-            facet = host["pair_facet"][: self.pair_count]
-            cut = facet < damage.size  # kernels/pairs.py NO_FACET marks the pairs no facet cut
-            return host["pair_softening"][: self.pair_count], np.where(cut, damage[np.where(cut, facet, 0)], 0)
-        if self.damage_law == "residual":
-            a, b = damage[self._owner], damage[self._neighbour]
-            return np.where((a != 0) | (b != 0), 1.0, 0.0), np.where(a != 0, a, b)
-        if self.damage_law == "tensor":
-            from gpdwarp.kernels.tensor import CRACK_DAMAGE
-
-            D, n = host["tensor_damage"], self._direction
-            a = np.einsum("pi,pij,pj->p", n, D[self._owner], n)
-            b = np.einsum("pi,pij,pj->p", n, D[self._neighbour], n)
-            ends = np.maximum(a, b)
-            q = np.where(ends >= CRACK_DAMAGE, 1.0, np.clip(ends, 0.0, 1.0))
-            return q, np.where(a >= b, damage[self._owner], damage[self._neighbour])
-        from gpdwarp.kernels.phasefield import CRACK_DAMAGE
-
-        d = host["phase_damage"]
-        ends = np.maximum(d[self._owner], d[self._neighbour])
-        q = np.where(ends >= CRACK_DAMAGE, 1.0, ends)
-        mode = np.where(d[self._owner] >= d[self._neighbour], damage[self._owner], damage[self._neighbour])
-        return q, mode
+        return self.law.pair_state(self.model, host)
 
     def fragments(self, host: dict) -> dict:
         """The fragments of the state `host` (recounted only when the damage changed)."""

@@ -55,16 +55,14 @@ def model_fingerprint(model) -> str:
 
 
 def solver_arrays(solver) -> dict[str, np.ndarray]:
-    """Host copies of every Warp array the solver holds (caches, flags, counters)."""
-    return {name: value.numpy() for name, value in vars(solver).items() if isinstance(value, wp.array)}
+    """Host copies of every Warp array the solver and its damage law hold (caches, flags, counters,
+    the law's history), by attribute name: the names a checkpoint has kept since before the laws had
+    homes of their own, so older checkpoints load."""
+    return {name: value.numpy() for name, value in solver.arrays().items()}
 
 
 def solver_settings(solver) -> dict:
-    return {
-        k: v
-        for k, v in vars(solver).items()
-        if isinstance(v, (bool, int, float, str)) and k not in SOLVER_FLAGS and k != "threads"
-    }
+    return {k: v for k, v in solver.settings().items() if k not in SOLVER_FLAGS and k != "threads"}
 
 
 def restore_solver(solver, state, arrays: dict, flags: dict, recompute_only: bool = False) -> None:
@@ -78,8 +76,9 @@ def restore_solver(solver, state, arrays: dict, flags: dict, recompute_only: boo
     solver.reset_caches(state)
     if recompute_only:
         return
+    targets = solver.arrays()
     for name, value in arrays.items():
-        target = getattr(solver, name, None)
+        target = targets.get(name)
         if isinstance(target, wp.array) and tuple(target.shape) == value.shape[: target.ndim]:
             target.assign(value)
     for name in SOLVER_FLAGS:

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gpdwarp.core.laws import DamageLaw
+
 
 def write_json_atomic(path: Path, data) -> None:
     path = Path(path)
@@ -106,42 +108,17 @@ def read_history(path: Path) -> list[dict]:
     return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(io.StringIO(text))]
 
 
-def pair_owners(model) -> np.ndarray:
-    """The particle each listed pair belongs to (CSR expanded), cached on the model."""
-    owner = getattr(model, "_pair_owner_host", None)
-    if owner is None:
-        owner = np.repeat(np.arange(model.particle_count, dtype=np.int64), np.diff(model.neighbour_offsets.numpy()))
-        model._pair_owner_host = owner
-    return owner
-
-
-def particle_pair_damage(model, host: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Pair law: each particle's broken fraction of its pairs (0..1) and the dominant mode of its
-    broken pairs (0 none, 1 tensile, 2 shear: the mode of the facet that cut them)."""
-    n = model.particle_count
-    owner = pair_owners(model)
-    broken = host["pair_softening"] >= 1.0
-    degree = np.maximum(np.bincount(owner, minlength=n), 1)
-    fraction = np.bincount(owner, weights=broken, minlength=n) / degree
-    mode = host["particle_damage"][host["pair_facet"][broken]]
-    tensile = np.bincount(owner[broken], weights=mode == 1, minlength=n)
-    shear = np.bincount(owner[broken], weights=mode == 2, minlength=n)
-    dominant = np.where(fraction > 0, np.where(shear > tensile, 2, 1), 0).astype(np.int32)
-    return fraction.astype(np.float32), dominant
-
-
-def point_data(model, host: dict, fragment_id: np.ndarray | None = None) -> dict:
+def point_data(model, host: dict, law=DamageLaw, fragment_id: np.ndarray | None = None) -> dict:
     """VTK point data, SI units, tension-positive stress (see README 'Frames').
 
-    `damage` is 0/1 (failed) under the particle law, the phase field's damage (0..1) under the
-    phase-field law, the largest eigenvalue of the damage tensor under the tensor law, and the broken fraction of the particle's pairs under the pair law, where `damage_mode` is the dominant mode of those pairs and
-    `facet_mode`, `facet_normal` describe the particle's own crack facet (0 / zero: none)."""
+    `damage` is the law's damage field (DamageLaw.damage_field: 0/1 failed under the particle law,
+    the phase field's damage, the broken fraction of the particle's pairs under the pair law, ...),
+    `damage_mode` the failure's mode, and the law adds its own fields (DamageLaw.frame_fields)."""
     n = model.particle_count
     sigma = host["particle_stress"].astype(np.float64)
     principal = np.linalg.eigvalsh(sigma)[:, ::-1]  # descending, tension-positive
     dev = sigma - np.trace(sigma, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
     von_mises = np.sqrt(1.5 * np.einsum("nij,nij->n", dev, dev))
-    damage_mode = host["particle_damage"].astype(np.int32)
     data = {
         "particle_id": np.arange(n, dtype=np.int32),
         "displacement": host["particle_displacement"].astype(np.float32),
@@ -149,51 +126,25 @@ def point_data(model, host: dict, fragment_id: np.ndarray | None = None) -> dict
         "stress": sigma.reshape(n, 9).astype(np.float32),
         "von_mises": von_mises.astype(np.float32),
         "principal_stress": principal.astype(np.float32),
-        "damage": (damage_mode != 0).astype(np.float32),
-        "damage_mode": damage_mode,
+        "damage": law.damage_field(model, host).astype(np.float32),
+        "damage_mode": host["particle_damage"].astype(np.int32),
         "damage_time": host["particle_damage_time"].astype(np.float32),
         "sigma_c": model.sigma_c_host.astype(np.float32),
     }
-    if "phase_damage" in host:
-        data["damage"] = host["phase_damage"].astype(np.float32)
-    if "tensor_damage" in host:
-        # the tensor law: the largest eigenvalue of the damage tensor
-        data["damage"] = np.linalg.eigvalsh(host["tensor_damage"].astype(np.float64))[:, -1].astype(np.float32)
-    if "pair_softening" in host:
-        data["damage"], data["damage_mode"] = particle_pair_damage(model, host)
-        data["facet_mode"] = damage_mode
-        facet = (damage_mode != 0)[:, None]
-        data["facet_normal"] = np.where(facet, host["particle_facet_normal"], 0.0).astype(np.float32)
+    data.update(law.frame_fields(model, host))
     if fragment_id is not None:
         data["fragment_id"] = fragment_id.astype(np.int32)
     return data
 
 
-def crack_points(model, host: dict) -> dict:
-    """Pair law: the broken pairs, each once, as points at the current midpoint of the pair [m],
-    with the normal of the facet that cut them, its mode (1 tensile, 2 shear), the time the
-    facet formed and the time the pair broke [s]."""
-    owner = pair_owners(model)
-    idx = model.neighbour_indices.numpy()[: model.pair_count]
-    sel = np.flatnonzero((host["pair_softening"] >= 1.0) & (owner < idx))
-    i, j = owner[sel], idx[sel]
-    x = model.reference_positions_host.astype(np.float64) + host["particle_displacement"]
-    facet = host["pair_facet"][sel]
-    return {
-        "points": 0.5 * (x[i] + x[j]),
-        "normal": host["particle_facet_normal"][facet].astype(np.float32),
-        "mode": host["particle_damage"][facet].astype(np.int32),
-        "facet_time": host["particle_damage_time"][facet].astype(np.float32),
-        "break_time": host["pair_break_time"][sel].astype(np.float32),
-    }
-
-
 class FrameRecorder:
-    """Writes frames/frame_NNNNNN.vtu (vertex cells at the current positions) and frames.pvd; under
-    the pair law also frames/cracks_NNNNNN.vtu (broken pairs as crack points) and cracks.pvd."""
+    """Writes frames/frame_NNNNNN.vtu (vertex cells at the current positions) and frames.pvd; for a
+    law with crack points (DamageLaw.crack_points: the pair law's broken pairs) also
+    frames/cracks_NNNNNN.vtu and cracks.pvd."""
 
-    def __init__(self, run_dir: Path, existing: list[tuple[float, str]] | None = None):
+    def __init__(self, run_dir: Path, existing: list[tuple[float, str]] | None = None, law=DamageLaw):
         self.run_dir = Path(run_dir)
+        self.law = law
         self.frame_dir = self.run_dir / "frames"
         self.frame_dir.mkdir(parents=True, exist_ok=True)
         self.entries: list[tuple[float, str]] = list(existing or [])
@@ -211,11 +162,12 @@ class FrameRecorder:
         name = f"frame_{step:06d}.vtu"
         path = self.frame_dir / name
         tmp = self.frame_dir / (name + ".tmp.vtu")
-        meshio.write(tmp, meshio.Mesh(points, cells, point_data=point_data(model, host, fragment_id)), binary=True)
+        meshio.write(tmp, meshio.Mesh(points, cells, point_data=point_data(model, host, self.law, fragment_id)),
+                     binary=True)
         os.replace(tmp, path)
         self.entries = [e for e in self.entries if e[1] != f"frames/{name}"] + [(float(time), f"frames/{name}")]
-        if "pair_softening" in host:
-            cracks = crack_points(model, host)
+        cracks = self.law.crack_points(model, host)
+        if cracks is not None:
             crack_name = f"cracks_{step:06d}.vtu"
             tmp = self.frame_dir / (crack_name + ".tmp.vtu")
             m = len(cracks["points"])

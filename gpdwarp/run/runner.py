@@ -24,6 +24,7 @@ from gpdwarp.core.params import ParameterError, check_material
 from gpdwarp.core.solver import CFL_FACTOR, GPDSolver
 from gpdwarp.run import checkpoint as ckpt
 from gpdwarp.run.guards import Guard, SimulationError, check_resolution, write_diagnostic
+from gpdwarp.run.plugins import load_plugin, loaded_plugins
 from gpdwarp.run.recorders import FrameRecorder, HistoryRecorder, write_json_atomic
 from gpdwarp.run.rundir import check_run_dir, prepare_run_dir, versions
 from gpdwarp.run.scene import Scene, scene_class
@@ -100,7 +101,7 @@ class Run:
             )
         self.checkpoint_interval = float(checkpoint_interval)
         self.guard = Guard(self.model, domain_padding)
-        self.ledger = EnergyLedger(self.model, reference_bonded=self.solver.damage_law_code >= 2)
+        self.ledger = EnergyLedger(self.model, self.solver.law)
         if _existing_dir is not None:
             self.out = Path(_existing_dir)
         else:
@@ -151,6 +152,8 @@ class Run:
         path, meta, arrays = ckpt.latest_checkpoint(run_dir)
         if not meta.get("resumable", False):
             raise ParameterError(f"--resume '{run_dir}': {path.name} is not resumable ({meta.get('status')})")
+        for plugin in config.get("plugins", []):
+            load_plugin(plugin)
         missing = [k for k in ("scene", "params", "dt") if k not in config]
         if missing:
             raise ParameterError(f"--resume '{run_dir}': config.json lacks {', '.join(missing)}")
@@ -331,11 +334,15 @@ class Run:
                 "hourglass_alpha": self.solver.hourglass_alpha,
                 "viscosity_alpha": self.solver.viscosity_alpha,
                 "viscosity_beta": self.solver.viscosity_beta,
-                "release_time": self.solver.release_time,
+                **self.solver.law.settings(),
             },
+            # what the frames' damage field is (render reads it)
+            "damage_law": self.solver.law.describe(),
             "device": str(self.device),
             "versions": versions(),
             "command": sys.argv,
+            # files a resume must import again (a law or scene of the user's)
+            "plugins": loaded_plugins(),
         }
 
     def execute(self) -> dict:
@@ -350,7 +357,7 @@ class Run:
         if self.out is not None:
             if self._resumed:
                 history_rec = HistoryRecorder(self.out / "history.csv", rows=self.history)
-                frames = FrameRecorder(self.out, existing=self._frame_entries)
+                frames = FrameRecorder(self.out, existing=self._frame_entries, law=self.solver.law)
                 frames.write_index()
                 self.say(
                     f"resuming from step {self.state.step}, time {self.state.time:.6e} s "
@@ -359,7 +366,7 @@ class Run:
             else:
                 write_json_atomic(self.out / "config.json", self.config())
                 history_rec = HistoryRecorder(self.out / "history.csv")
-                frames = FrameRecorder(self.out)
+                frames = FrameRecorder(self.out, law=self.solver.law)
             write_json_atomic(
                 self.out / "summary.json", {"status": "running", "step": self.state.step, "resumes": self.resumes}
             )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from gpdwarp.core.geometry import AXIS_NAMES, Placement
+from gpdwarp.core.laws import DAMAGE_LAWS, law_class
 from gpdwarp.core.params import Param, ParameterError, resolve
 
 # a scene can sit anywhere within this distance of the coordinate origin [m]
@@ -37,6 +38,19 @@ def placement_params(native_axis: str | None = None) -> dict[str, Param]:
         params["load_axis"] = Param(native_axis, "", "the axis the load acts along", kind=str,
                                     choices=tuple(AXIS_NAMES))
     return params
+
+
+def check_law_options(p: dict, names) -> dict:
+    """The scene parameters `names` that are options of damage laws, as the solver's options; ParameterError
+    where one is set (not none or false) for a law that does not have it, naming the laws that do."""
+    law = law_class(p["damage_law"])
+    for name in names:
+        value = p[name]
+        if value not in (None, False) and name not in law.options:
+            having = ", ".join(n for n in DAMAGE_LAWS if name in law_class(n).options)
+            raise ParameterError(f"parameter '{name}' = {value!r} is not accepted with damage_law = {p['damage_law']}: "
+                                 f"it is an option of the laws {having}")
+    return {name: p[name] for name in names}
 
 
 def placement_of(p: dict, native_axis: str | None = None) -> Placement:

@@ -26,6 +26,7 @@ from gpdwarp.kernels import integrate as integrate_kernels
 from gpdwarp.kernels import neighbours as neighbour_kernels
 from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.kernels.launch import launch_split
+from gpdwarp.core.laws import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW, law_class
 from gpdwarp.core.solver import GPDSolver
 
 # UCS specimen spacing for each size; "1M" is the lattice nearest a million particles that the
@@ -76,38 +77,6 @@ ROUNDS = 3  # interleaved rounds of the goal timings (see run_bench)
 BENCH_STRAIN = (2.0e-4, -1.0e-3, 2.0e-4)  # uniform strain of the benchmarked state (x, y = load axis, z)
 
 
-# the pair law's benchmarked state: this share of the particles has a crack facet (normal along
-# x, the lateral direction of the prism) and its pairs are cut, half-way softened, so that the
-# kernels run their cut-pair branches on about 30% of the pairs (the state near the peak)
-BENCH_FACET_FRACTION = 0.1
-
-
-def apply_bench_cracks(model, solver, state) -> None:
-    """Facets on every k-th particle (BENCH_FACET_FRACTION) and their pairs cut at weights (0.5, 1)."""
-    n = model.particle_count
-    facet = np.arange(0, n, int(round(1.0 / BENCH_FACET_FRACTION)))
-    damage = np.zeros(n, np.int32)
-    damage[facet] = 1
-    state.particle_damage.assign(damage)
-    state.particle_damage_time.assign(np.where(damage != 0, 0.0, -1.0).astype(np.float32))
-    normals = np.zeros((n, 3), np.float32)
-    normals[facet, 0] = 1.0
-    solver.particle_facet_normal.assign(normals)
-    strengths = np.zeros((n, 3), np.float32)
-    strengths[facet] = (model.material.uniaxial_tensile_strength, model.material.cohesion_ratio * model.material.sigma_c, 1.0)
-    solver.particle_facet_strength.assign(strengths)
-    off = model.neighbour_offsets.numpy()
-    owner = np.repeat(np.arange(n), np.diff(off))
-    idx = model.neighbour_indices.numpy()[: model.pair_count]
-    p = np.where(damage[owner] != 0, owner, idx)  # the facet particle of each pair that has one
-    cut = (damage[owner] != 0) | (damage[idx] != 0)
-    pair_facet = solver.pair_facet.numpy()
-    pair_facet[: model.pair_count][cut] = p[cut]
-    for name in ("pair_weight", "pair_weight_next"):
-        getattr(solver, name).numpy()[: model.pair_count][cut] = (0.5, 1.0)
-    solver.pair_softening.numpy()[: model.pair_count][cut] = 0.5
-
-
 # the placed copy of each size (timed beside it: placement must cost nothing per step)
 BENCH_PLACEMENT = {"origin_x": 5.0, "origin_y": -3.0, "origin_z": 7.0, "load_axis": "z"}
 
@@ -137,32 +106,33 @@ class SizeBench:
         scene = UCS({"dx": dx})
         model, _ = scene.build(device)
         self.model = model
-        fracture = GPDSolver(model, damage=True, damage_law="particle", threads=threads)
-        pair = GPDSolver(model, damage=True, damage_law="pair", threads=threads)
-        phase = GPDSolver(model, damage=True, damage_law="phasefield", threads=threads)
+        # the fracture step is the default law's
+        fracture = GPDSolver(model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
         elastic = GPDSolver(model, damage=False, threads=threads)
         a, b = model.state(), model.state()
-        pa, pb = model.state(), model.state()
-        self.fracture, self.pair, self.elastic, self.a, self.b = fracture, pair, elastic, a, b
+        self.fracture, self.elastic, self.a, self.b = fracture, elastic, a, b
         dt = fracture.stable_time_step()
         # a realistic strain state, then contact switched on as after the first failure
         X = apply_bench_strain(model, a)
         fracture.update_forces(a)
         fracture.contact_active = True
-        apply_bench_strain(model, pa)
-        apply_bench_cracks(model, pair, pa)
-        pair.update_forces(pa)
-        pair.contact_active = True
-        fa, fb = model.state(), model.state()
-        apply_bench_strain(model, fa)
-        phase.update_forces(fa)
-        phase.contact_active = True
+        # every other law that checks failure, in its own representative damaged state
+        # (DamageLaw.prepare_benchmark: the pair law's facets on 10% of the particles, ...)
+        self.laws = {}
+        for name in [n for n in DAMAGE_LAWS if n != DEFAULT_DAMAGE_LAW and law_class(n).checks_failure]:
+            solver = GPDSolver(model, damage=True, damage_law=name, threads=threads)
+            la, lb = model.state(), model.state()
+            apply_bench_strain(model, la)
+            solver.law.prepare_benchmark(solver, la)
+            solver.update_forces(la)
+            solver.contact_active = True
+            self.laws[name] = (solver, la, lb)
         # the same scene placed elsewhere and turned (BENCH_PLACEMENT), timed in the same rounds
         from gpdwarp.run.scene import placement_of
 
         placed_scene = UCS({"dx": dx, **BENCH_PLACEMENT})
         placed_model, _ = placed_scene.build(device)
-        placed = GPDSolver(placed_model, damage=True, damage_law="particle", threads=threads)
+        placed = GPDSolver(placed_model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
         qa, qb = placed_model.state(), placed_model.state()
         apply_bench_strain(placed_model, qa, placement_of(placed_scene.p, "y"))
         placed.update_forces(qa)
@@ -170,7 +140,7 @@ class SizeBench:
         # the same scene between split Hopkinson bars (the bar ends' update each step)
         bar_scene = UCS({"dx": dx, "loading": "shpb"})
         bar_model, _ = bar_scene.build(device)
-        barred = GPDSolver(bar_model, damage=True, damage_law="particle", threads=threads)
+        barred = GPDSolver(bar_model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
         ba, bb = bar_model.state(), bar_model.state()
         apply_bench_strain(bar_model, ba)
         barred.update_forces(ba)
@@ -181,7 +151,7 @@ class SizeBench:
         nscb = {}
         for loading in ("platen", "shpb"):
             nscb_model, _ = NSCB({"dx": dx, "loading": loading}).build(device)
-            solver = GPDSolver(nscb_model, damage=True, damage_law="particle", threads=threads)
+            solver = GPDSolver(nscb_model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
             na, nb = nscb_model.state(), nscb_model.state()
             apply_bench_strain(nscb_model, na)
             solver.update_forces(na)
@@ -198,11 +168,13 @@ class SizeBench:
             correction_kernels.launch_correction(model, fracture)
 
         times["correction_matrices"] = _timeit(all_corrections, device, repeat)
-        times["interaction_factor"] = _timeit(lambda: damage_kernels.launch_interaction_factor(model, fracture, a, t_new), device, repeat)
+        # the default law's own kernels (kernels/damage.py)
+        times["interaction_factor"] = _timeit(
+            lambda: damage_kernels.launch_interaction_factor(model, fracture, fracture.law, a, t_new), device, repeat)
         times["deformation_and_stress_with_damage_check"] = _timeit(
-            lambda: stress_kernels.launch_stress(model, fracture, a, b, t_new, dt), device, repeat)
+            lambda: damage_kernels.launch_stress(model, fracture, fracture.law, a, b, t_new, dt), device, repeat)
         times["deformation_and_stress_elastic"] = _timeit(
-            lambda: stress_kernels.launch_stress(model, elastic, a, b, t_new, dt), device, repeat)
+            lambda: stress_kernels.launch_elastic_stress(model, elastic, b), device, repeat)
         times["stress_divergence_hourglass_viscosity"] = _timeit(
             lambda: force_kernels.launch_forces(model, fracture, b, b.particle_force), device, repeat)
         times["plane_contact"] = _timeit(lambda: contact_kernels.launch_plane_contact(model, b, t_new, dt), device, repeat)
@@ -218,8 +190,8 @@ class SizeBench:
             "shpb_fracture_step": lambda: barred.step(ba, bb, dt),
             "nscb_fracture_step": lambda: nscb["platen"][0].step(nscb["platen"][1], nscb["platen"][2], dt),
             "nscb_shpb_fracture_step": lambda: nscb["shpb"][0].step(nscb["shpb"][1], nscb["shpb"][2], dt),
-            "pair_law_step": lambda: pair.step(pa, pb, dt),
-            "phase_field_step": lambda: phase.step(fa, fb, dt),
+            **{f"{name}_law_step": (lambda s=s, la=la, lb=lb: s.step(la, lb, dt))
+               for name, (s, la, lb) in self.laws.items()},
             "elastic_step": lambda: elastic.step(a, b, dt),
             "floor_pair_pass": lambda: launch_split(
                 floor_kernels.pair_pass_floor, model, threads, [model.neighbour_offsets, model.neighbour_indices, values],
@@ -268,16 +240,19 @@ class SizeBench:
             "elastic_particle_steps_per_second": n / times["elastic_step"],
             "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
             "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
-            "pair_law_over_particle_law_step": times["pair_law_step"] / times["fracture_step"],
-            "phase_field_over_particle_law_step": times["phase_field_step"] / times["fracture_step"],
+            **{f"{name}_law_over_{DEFAULT_DAMAGE_LAW}_law_step": times[f"{name}_law_step"] / times["fracture_step"]
+               for name in self.laws},
             "placed_over_origin_step": times["placed_fracture_step"] / times["fracture_step"],
             "shpb_over_platen_step": times["shpb_fracture_step"] / times["fracture_step"],
             "nscb_shpb_over_platen_step": times["nscb_shpb_fracture_step"] / times["nscb_fracture_step"],
             # the twin map of the pairs lives on the model once the pair law asked for it: the particle law's
             # figure leaves it out
-            "bytes_per_particle": (array_bytes(model, self.a, self.b, self.fracture, points=n)
+            "bytes_per_particle": (array_bytes(model, self.a, self.b, self.fracture, self.fracture.law, points=n)
                                    - (model._pair_twin.capacity if model._pair_twin is not None else 0)) / n,
-            "pair_law_bytes_per_particle": array_bytes(model, self.a, self.b, self.pair, points=n) / n,
+            **{f"{name}_law_bytes_per_particle": (array_bytes(model, la, lb, s, s.law, points=n)
+                                                  - (model._pair_twin.capacity if model._pair_twin is not None
+                                                     and not s.law.uses_pair_twin else 0)) / n
+               for name, (s, la, lb) in self.laws.items()},
         }
         if self.numpy_seconds is not None:
             result["numpy_elastic_step_seconds"] = self.numpy_seconds
@@ -347,10 +322,11 @@ def format_report(report: dict) -> str:
         text = (f"{r['size']}: fracture step {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
                 f"elastic {r['elastic_particle_steps_per_second'] / 1e6:.2f} M; fracture step = "
                 f"{r['fracture_step_over_two_floor_passes']:.2f} x two floor passes; elastic/fracture = "
-                f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle; pair-law step "
-                f"= {r['pair_law_over_particle_law_step']:.2f} x the particle law's "
-                f"({r['pair_law_bytes_per_particle']:.0f} bytes/particle), phase-field step "
-                f"{r['phase_field_over_particle_law_step']:.2f} x; placed at (5, -3, 7) m and turned onto z "
+                f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle; "
+                + "".join(f"{name}-law step {r[f'{name}_law_over_{DEFAULT_DAMAGE_LAW}_law_step']:.2f} x the "
+                          f"{DEFAULT_DAMAGE_LAW} law's ({r[f'{name}_law_bytes_per_particle']:.0f} bytes/particle); "
+                          for name in _bench_laws(r)) +
+                f"placed at (5, -3, 7) m and turned onto z "
                 f"{r['placed_over_origin_step']:.2f} x at the origin; between SHPB bars "
                 f"{r['shpb_over_platen_step']:.2f} x between platens")
         if "speedup_over_numpy" in r:
@@ -365,6 +341,16 @@ def format_report(report: dict) -> str:
         lines.append(f"cost per particle-step at {report['results'][-1]['size']} / at {report['results'][0]['size']}: {per[-1] / per[0]:.2f}")
     lines.append(f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB")
     return "\n".join(lines)
+
+
+# the step of a law against the default law's, at 60k: the goals the issues that built them set (the speed
+# issue's for the pair law)
+LAW_STEP_GOALS = {"pair": 1.3}
+
+
+def _bench_laws(result: dict) -> list[str]:
+    """The laws whose steps a result timed besides the default law's, in the registry's order."""
+    return [name for name in DAMAGE_LAWS if f"{name}_law_step" in result["seconds"]]
 
 
 GOALS = "Goals of the speed issue, on a 2-core machine (CPU figures), and whether this run meets them"
@@ -399,9 +385,11 @@ def goals_table(report: dict) -> str:
         if "speedup_over_numpy" in r:
             add(">= 10x the NumPy reference (60k)", f"{r['speedup_over_numpy']:.1f}x", r["speedup_over_numpy"] >= 10.0)
         add("elastic step <= 0.7x fracture step (60k)", f"{r['elastic_over_fracture_step']:.2f}", r["elastic_over_fracture_step"] <= 0.7)
-        if "pair_law_over_particle_law_step" in r:
-            add("pair-law fracture step <= 1.3x the particle law's (60k, 10% of the particles cracked)",
-                f"{r['pair_law_over_particle_law_step']:.2f}x", r["pair_law_over_particle_law_step"] <= 1.3)
+        for name, limit in LAW_STEP_GOALS.items():
+            key = f"{name}_law_over_{DEFAULT_DAMAGE_LAW}_law_step"
+            if key in r:
+                add(f"{name}-law fracture step <= {limit}x the {DEFAULT_DAMAGE_LAW} law's (60k, in its benchmarked "
+                    "damaged state)", f"{r[key]:.2f}x", r[key] <= limit)
     if "7.5k" in by and "480k" in by:
         ratio = (by["480k"]["seconds"]["fracture_step"] / by["480k"]["particles"]) / (
             by["7.5k"]["seconds"]["fracture_step"] / by["7.5k"]["particles"])
@@ -440,7 +428,8 @@ def markdown_report(report: dict, command: str, previous: str | None = None, gpu
         "means; the fracture step, the elastic step and the floor pass (the goals' timings) are taken in three "
         "rounds interleaved over all sizes, so that the ratios compare timings of the same minutes. ns per pair "
         "divide by the neighbour pairs of the model. The fracture step (the particle law, the default) has the "
-        "damage check and particle contact on (as after the first failure); the pair-law step has besides a crack "
+        "damage check and particle contact on (as after the first failure); each other law's step has them too, in its "
+        "benchmarked damaged state (DamageLaw.prepare_benchmark): the pair-law step a crack "
         "facet on 10% of the particles, whose pairs (about 30% of all) are cut and half softened; the phase-field "
         "step its three Jacobi sweeps; the elastic step neither.", "",
         "```", format_report(report), "```", "",

@@ -55,22 +55,10 @@ def bar_wave_speed(dx: float, length: float = 0.24, section: float = 0.005, widt
     return {"speed": speed, "analytic": c0, "error": speed / c0 - 1.0, "particles": model.particle_count, "steps": steps}
 
 
-def break_pairs(solver, pairs: np.ndarray, facet: int, normal=(0.0, 0.0, 0.0)) -> None:
-    """Pair law: the listed pair entries (give both ends) broken by hand, as cut by `facet`'s
-    facet with `normal` (zero: no direction in which the crack closes, a cavity)."""
-    for name in ("pair_weight", "pair_weight_next"):
-        getattr(solver, name).numpy()[pairs] = 0.0
-    solver.pair_facet.numpy()[pairs] = facet
-    solver.pair_softening.numpy()[pairs] = 1.0
-    solver.particle_facet_normal.numpy()[facet] = np.asarray(normal, np.float32)
-    solver.particle_facet_strength.numpy()[facet] = (1.0, 1.0, 0.0)
-
-
 def single_defect(damage_law: str, stop_stress: float, max_failed: int = 500, dx: float = 2.0e-3,
                   speed: float = 0.4) -> dict:
     """The paper's 60 x 50 x 20 mm prism of uniform strength (omega none), with the particle nearest
-    its centre failed by hand before loading (under the pair law all its pairs broken, no closure
-    direction: a cavity), loaded at `speed` [m/s] until the platen stress reaches `stop_stress`
+    its centre made a cavity by hand before loading (the law's DamageLaw.open_pore), loaded at `speed` [m/s] until the platen stress reaches `stop_stress`
     [Pa] or more than `max_failed` particles have failed. The known answer for a pore in
     compression: short cracks from its poles that arrest (Sammis and Ashby 1986).
 
@@ -83,19 +71,8 @@ def single_defect(damage_law: str, stop_stress: float, max_failed: int = 500, dx
     model, solver, state = run.model, run.solver, run.state
     X = model.reference_positions_host.astype(np.float64)
     pore = int(np.argmin(np.linalg.norm(X - X.mean(axis=0), axis=1)))
-    off = model.neighbour_offsets.numpy()
-    state.particle_damage.numpy()[pore] = 1
-    state.particle_damage_time.numpy()[pore] = 0.0
-    if damage_law == "pair":
-        own = np.arange(off[pore], off[pore + 1])
-        break_pairs(solver, np.concatenate([own, model.pair_twin.numpy()[own]]), pore)
-    else:
-        solver.reset_caches(state)
-    if damage_law == "tensor":
-        # fully damaged along every direction: a no-tension inclusion that keeps its compression
-        D = solver.tensor_damage.numpy()
-        D[pore] = np.eye(3, dtype=D.dtype)
-        solver.tensor_damage.assign(D)
+    # the law's own cavity (DamageLaw.open_pore): released, all pairs broken, fully damaged, ...
+    solver.law.open_pore(solver, state, pore)
     solver.update_forces(state)
     top = model.plane_index("top")
     stress, failed = 0.0, state.particle_damage.numpy() != 0
