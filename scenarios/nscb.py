@@ -22,7 +22,7 @@ from gpdwarp.parts.bend import (first_wave_arrival, notched_semicircular_bend, n
 from gpdwarp.parts.crack import CrackTracker, summarize_crack
 from gpdwarp.parts.fracture import FractureProbe
 from gpdwarp.parts.shpb import DEFAULT_INCIDENT_BAR, DEFAULT_TRANSMITTED_BAR, Pulse, default_rise, force_balance
-from gpdwarp.run.scene import Scene, placement_of, placement_params, register
+from gpdwarp.run.scene import Scene, check_law_options, placement_of, placement_params, register, release_time_param
 
 DIAMETER, NOTCH_LENGTH, SPAN = 0.050, 0.005, 0.0333  # [m]
 # loading = shpb: the path the specimen's stress wave crosses, from the head's contact to a pin's
@@ -56,6 +56,7 @@ class NSCB(Scene):
                                   "(weakest-link, gpdwarp/core/heterogeneity.py)", kind=str, choices=STRENGTH_SCALINGS,
                                   optional=True),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
+        "release_time": release_time_param(),
         "support_radius": Param(2.5e-3, "m", "radius of the two support pins", low=0.5e-3, high=0.02),
         "head_radius": Param(None, "m", "loading-head pin radius; none = flat bar end", low=0.5e-3, high=0.1, optional=True),
         "friction": Param(0.0, "-", "Coulomb friction of the pins (and of a pin head)", low=0.0, high=2.0),
@@ -73,6 +74,7 @@ class NSCB(Scene):
         return self.p["time_cap"]
 
     def check(self):
+        check_law_options(self.p, ("release_time",))
         if self.p["loading"] == "shpb":
             for name, value in (("friction", self.p["friction"]), ("head_radius", self.p["head_radius"])):
                 if value:
@@ -106,7 +108,7 @@ class NSCB(Scene):
         self.crack = CrackTracker(model, s.notch_tip, plane_axes=s.plane_axes, speed_window=p["speed_window"])
         # damage fractions every record; fragments every record too (measure), to time the split
         self.fracture = FractureProbe(model, fragment_interval=float("inf"), damage_law=p["damage_law"])
-        return model, {"damage": True, "damage_law": p["damage_law"]}
+        return model, {"damage": True, "damage_law": p["damage_law"], **check_law_options(p, ("release_time",))}
 
     def measure(self, model, host, time):
         self._host = host

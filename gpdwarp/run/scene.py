@@ -40,6 +40,12 @@ def placement_params(native_axis: str | None = None) -> dict[str, Param]:
     return params
 
 
+def release_time_param() -> Param:
+    """A scene's `release_time`: the damage law's option of that name (the particle and fault laws)."""
+    return Param(None, "s", "time over which a failure releases its load; none = the law's own (particle: dx / c_R, "
+                 "fault: 10 dx / c_R; docs/fracture.md)", low=0.0, high=1.0e-3, optional=True)
+
+
 def check_law_options(p: dict, names) -> dict:
     """The scene parameters `names` that are options of damage laws, as the solver's options; ParameterError
     where one is set (not none or false) for a law that does not have it, naming the laws that do."""
