@@ -187,6 +187,13 @@ def format_summary(summary: dict, out) -> str:
             shares = ", ".join(f"{100 * m / total:.1f}%" for m in s["fragment_masses"][:5])
             text += f"; largest {100 * s['largest_fragment_share']:.1f}% of the mass; shares {shares}"
         lines.append(text)
+    for at, when in (("loss", "at the loss of capacity"), ("end", "at the end")):
+        if has(f"pieces_paper_5pct_at_{at}", f"pieces_separated_5pct_at_{at}"):
+            moment = f" (t = {s['capacity_loss_time'] * 1e6:.1f} us)" if at == "loss" else ""
+            lines.append(f"  pieces {when}{moment}: the paper's reading {s[f'pieces_paper_5pct_at_{at}']} of >= 5% "
+                         f"({s[f'pieces_paper_1pct_at_{at}']} of >= 1%) of the mass, "
+                         f"{100 * s[f'cracked_share_at_{at}']:.0f}% of the particles at damage >= 0.5; separated "
+                         f"{s[f'pieces_separated_5pct_at_{at}']} ({s[f'pieces_separated_1pct_at_{at}']})")
     if has("damaged_fraction"):
         text = f"  damaged          {100 * s['damaged_fraction']:.1f}% of the particles failed"
         if has("broken_pair_fraction"):

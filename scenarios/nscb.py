@@ -22,11 +22,14 @@ from gpdwarp.parts.bend import (first_wave_arrival, notched_semicircular_bend, n
 from gpdwarp.parts.crack import CrackTracker, summarize_crack
 from gpdwarp.parts.fracture import FractureProbe
 from gpdwarp.parts.shpb import DEFAULT_INCIDENT_BAR, DEFAULT_TRANSMITTED_BAR, Pulse, default_rise, force_balance
-from gpdwarp.run.scene import Scene, check_law_options, placement_of, placement_params, register, release_time_param
+from gpdwarp.run.scene import (FAULT_LAW_OPTIONS, Scene, check_law_options, fault_law_params, placement_of,
+                               placement_params, register, release_time_param)
 
 DIAMETER, NOTCH_LENGTH, SPAN = 0.050, 0.005, 0.0333  # [m]
 # loading = shpb: the path the specimen's stress wave crosses, from the head's contact to a pin's
 # (a transit of it is what the pulse's rise counts, gpdwarp/parts/shpb.py default_rise)
+# the parameters that are options of the damage laws (GPDSolver passes each to the laws that have it)
+LAW_OPTIONS = ("release_time", *FAULT_LAW_OPTIONS)
 LOAD_PATH = math.hypot(0.5 * SPAN, 0.5 * DIAMETER)
 
 
@@ -57,6 +60,7 @@ class NSCB(Scene):
                                   optional=True),
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str, choices=DAMAGE_LAWS),
         "release_time": release_time_param(),
+        **fault_law_params(),
         "support_radius": Param(2.5e-3, "m", "radius of the two support pins", low=0.5e-3, high=0.02),
         "head_radius": Param(None, "m", "loading-head pin radius; none = flat bar end", low=0.5e-3, high=0.1, optional=True),
         "friction": Param(0.0, "-", "Coulomb friction of the pins (and of a pin head)", low=0.0, high=2.0),
@@ -74,7 +78,7 @@ class NSCB(Scene):
         return self.p["time_cap"]
 
     def check(self):
-        check_law_options(self.p, ("release_time",))
+        check_law_options(self.p, LAW_OPTIONS)
         if self.p["loading"] == "shpb":
             for name, value in (("friction", self.p["friction"]), ("head_radius", self.p["head_radius"])):
                 if value:
@@ -108,12 +112,12 @@ class NSCB(Scene):
         self.crack = CrackTracker(model, s.notch_tip, plane_axes=s.plane_axes, speed_window=p["speed_window"])
         # damage fractions every record; fragments every record too (measure), to time the split
         self.fracture = FractureProbe(model, fragment_interval=float("inf"), damage_law=p["damage_law"])
-        return model, {"damage": True, "damage_law": p["damage_law"], **check_law_options(p, ("release_time",))}
+        return model, {"damage": True, "damage_law": p["damage_law"], **check_law_options(p, LAW_OPTIONS)}
 
     def measure(self, model, host, time):
         self._host = host
-        row = {**self.nscb.probe.measure(model, host, time), **self.crack.measure(host, time),
-               **self.fracture.measure(host, time)}
+        row = {**self.nscb.probe.measure(model, host, time), **self.crack.measure(host, time)}
+        row.update(self.fracture.measure(host, time, load=row["support_force"]))
         row["fragments"] = float(self._fragments(host)["count"])
         return row
 
@@ -136,7 +140,8 @@ class NSCB(Scene):
                 "split_time": split[0] if split else None,
                 "damaged_fraction": history[-1]["damaged_fraction"], "notch_length_lattice": self.nscb.notch[0],
                 "notch_width_lattice": self.nscb.notch[1], "seed": self.p["seed"],
-                "weibull_scale": self.weibull_scale, "loading": self.p["loading"], **self._toughness(history)}
+                "weibull_scale": self.weibull_scale, "loading": self.p["loading"], **self._toughness(history),
+                **self.fracture.pieces_summary(self._host)}
         if out.get("fracture_toughness_time") is not None and crack.get("crack_initiation_time") is not None:
             # the lab reads K_Id at the peak force: how long after the crack started at the notch tip
             out["peak_after_initiation"] = out["fracture_toughness_time"] - crack["crack_initiation_time"]

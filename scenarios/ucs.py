@@ -18,7 +18,8 @@ from gpdwarp.parts.shpb import (DEFAULT_INCIDENT_BAR, DEFAULT_TRANSMITTED_BAR, P
                                 prism_between_bars)
 from gpdwarp.parts.uniaxial import (PAPER_PRISM, check_spacing, fit_elastic_constants, platen_layers,
                                    prism_between_platens, spacing_param)
-from gpdwarp.run.scene import Scene, check_law_options, placement_of, placement_params, register, release_time_param
+from gpdwarp.run.scene import (FAULT_LAW_OPTIONS, Scene, check_law_options, fault_law_params, placement_of,
+                               placement_params, register, release_time_param)
 
 SIZE = PAPER_PRISM
 # The platen's speed ramp (docs/fracture.md, "Loading"): as long as it can be while the platen
@@ -36,7 +37,7 @@ EXPECTED_PEAK_STRAIN = 0.004
 RAMP_OVER_PEAK_TIME = 2.0
 MAX_RAMP_TIME = 30.0e-6
 # the parameters that are options of the damage laws (GPDSolver passes each to the laws that have it)
-LAW_OPTIONS = ("release_time", "crack_tracking")
+LAW_OPTIONS = ("release_time", "crack_tracking", *FAULT_LAW_OPTIONS)
 
 
 @register
@@ -54,6 +55,7 @@ class UCS(Scene):
         "damage_law": Param(DEFAULT_DAMAGE_LAW, "", "what a failure does (docs/fracture.md)", kind=str,
                             choices=DAMAGE_LAWS),
         "release_time": release_time_param(),
+        **fault_law_params(),
         "crack_tracking": Param(False, "", "pair law: failures near a crack only continue it (docs/fracture.md)",
                                 kind=bool),
         "strain_cap": Param(0.02, "-", "nominal strain at which the run stops at the latest", low=0.0, high=0.2, low_open=True),
@@ -130,12 +132,12 @@ class UCS(Scene):
         breakable = ~platen_layers(positions, self.probe.axis, self.p["dx"])
         model = builder.finalize(device, sigma_c=sigma_c, breakable=breakable)
         self.fracture = FractureProbe(model, fragment_interval=min(5.0e-6, self._peak_time_estimate / 40.0),
-                                      damage_law=self.p["damage_law"])
+                                      damage_law=self.p["damage_law"], loss_ratio=self.p["stop_ratio"])
         return model, {"damage": True, "damage_law": self.p["damage_law"], **check_law_options(self.p, LAW_OPTIONS)}
 
     def measure(self, model, host, time):
         row = self.probe.measure(model, host, time)
-        row.update(self.fracture.measure(host, time))
+        row.update(self.fracture.measure(host, time, load=row["compressive_stress"]))
         self._last_host = host
         return row
 

@@ -13,6 +13,12 @@ Definitions (also in docs/fracture.md):
   cluster of them is a crack). The first failure of any particle is reported too.
 - peak: the maximum compressive stress and the nominal strain at that record.
 - coalescence: the first record at which the rock forms two or more fragments.
+- pieces, two ways, at the loss of capacity (the first record past the peak with the load below
+  LOSS_RATIO x the peak; ucs: its stop_ratio, on the moving platen's stress) and at the end: as the
+  paper reads its pictures (connected regions of particles with damage < 0.5 over lattice neighbours,
+  from 1% and 5% of the mass, with the share of the particles at damage >= 0.5) and as separated
+  pieces (components over the pairs the law has not broken); the unbreakable particles of the
+  loading belong to neither (gpdwarp/parts/fragments.py).
 - failure mode label: the share of shear among the broken pairs (pair law: by the mode of the
   facet that cut them) or among the damaged particles (particle law) at the end: below 25%
   "tensile splitting", 25% to 75% "mixed shear-tension", above 75% "shear".
@@ -23,10 +29,14 @@ from __future__ import annotations
 import numpy as np
 
 from gpdwarp.core.laws import law_class
-from gpdwarp.parts.fragments import DEFAULT_MIN_FRACTION, BondFragmentCounter, FragmentCounter
+from gpdwarp.parts.fragments import (DEFAULT_MIN_FRACTION, PAPER_CRACK_DAMAGE, PIECE_MASS_SHARES, BondFragmentCounter,
+                                     FragmentCounter, PaperPieceCounter, SeparatedPieceCounter)
 
 INITIATION_FRACTION = 1.0e-3
 MIXED_MODE_BOUNDS = (0.25, 0.75)
+# the specimen has lost its capacity at the first record past the peak with its load below this share
+# of the peak (ucs: its stop_ratio)
+LOSS_RATIO = 0.3
 
 
 def failure_mode_label(tensile: float, shear: float) -> str:
@@ -60,7 +70,7 @@ class FractureProbe:
     """
 
     def __init__(self, model, fragment_interval: float, damage_law: str,
-                 min_fraction: float = DEFAULT_MIN_FRACTION):
+                 min_fraction: float = DEFAULT_MIN_FRACTION, loss_ratio: float = LOSS_RATIO):
         self.damage_law = damage_law
         self.law = law_class(damage_law)
         self.model = model
@@ -71,6 +81,12 @@ class FractureProbe:
         self._next = 0.0
         self.last = {"labels": np.full(model.particle_count, 0, np.int32), "count": 1, "volumes": []}
         self._last_key = None
+        # pieces counted two ways (`pieces`) when the specimen has lost its capacity and at the end
+        self.paper_counter = PaperPieceCounter(model)
+        self.separated_counter = SeparatedPieceCounter(model)
+        self.loss_ratio = float(loss_ratio)
+        self.peak_load = 0.0
+        self.at_loss = None
 
     def pair_state(self, host: dict) -> tuple[np.ndarray, np.ndarray]:
         """Bond-graph laws: each listed pair's softening (broken at 1) and the mode (1, 2) of what broke it."""
@@ -92,7 +108,16 @@ class FractureProbe:
         self._last_key = key
         return self.last
 
-    def measure(self, host: dict, time: float) -> dict:
+    def pieces(self, host: dict) -> dict:
+        """Pieces two ways: the paper's reading of its pictures (PaperPieceCounter over the law's damage
+        field) and the pieces that have come apart (SeparatedPieceCounter over the law's broken pairs)."""
+        paper = self.paper_counter(self.law.damage_field(self.model, host))
+        separated = self.separated_counter(self.law.pair_state(self.model, host)[0])
+        return {"paper": paper, "separated": separated}
+
+    def measure(self, host: dict, time: float, load: float | None = None) -> dict:
+        """One history row; `load` [N or Pa], the scene's measure of what the specimen carries, times the
+        loss of capacity (the first record past the peak with the load below loss_ratio x the peak)."""
         damage = host["particle_damage"]
         n = damage.size
         row = {
@@ -100,6 +125,8 @@ class FractureProbe:
             "tensile_fraction": np.count_nonzero(damage == 1) / n,
             "shear_fraction": np.count_nonzero(damage == 2) / n,
         }
+        # the share the paper's reading counts as crack (damage >= 0.5)
+        row["cracked_fraction"] = float(np.mean(self.law.damage_field(self.model, host) >= PAPER_CRACK_DAMAGE))
         if self.bond_graph:
             row["broken_pair_fraction"] = float(np.count_nonzero(self.pair_state(host)[0] >= 1.0)
                                                 / max(self.pair_count, 1))
@@ -107,7 +134,30 @@ class FractureProbe:
             self.fragments(host)
             self._next = time + self.fragment_interval
         row["fragments"] = float(self.last["count"])
+        if load is not None:
+            self.peak_load = max(self.peak_load, float(load))
+            # past the peak once the specimen fails: the load's ringing before any failure is not a loss
+            if (self.at_loss is None and row["damaged_fraction"] > 0.0 and self.peak_load > 0.0
+                    and load < self.loss_ratio * self.peak_load):
+                self.at_loss = {"time": float(time), "load": float(load), **self.pieces(host)}
         return row
+
+    def pieces_summary(self, final_host: dict) -> dict:
+        """The summary's piece counts at the loss of capacity (None before it) and at the end."""
+        out = {"capacity_loss_time": None, "capacity_loss_load": None}
+        moments = {"end": self.pieces(final_host)}
+        if self.at_loss is not None:
+            out.update(capacity_loss_time=self.at_loss["time"], capacity_loss_load=self.at_loss["load"])
+            moments["loss"] = self.at_loss
+        for at in ("loss", "end"):
+            got = moments.get(at)
+            for way in ("paper", "separated"):
+                for f in PIECE_MASS_SHARES:
+                    key = f"{round(100 * f)}pct"
+                    out[f"pieces_{way}_{key}_at_{at}"] = got[way][key] if got else None
+                out[f"piece_shares_{way}_at_{at}"] = got[way]["shares"] if got else None
+            out[f"cracked_share_at_{at}"] = got["paper"]["cracked_share"] if got else None
+        return out
 
 
 def summarize_fracture(history: list[dict], probe: FractureProbe, final_host: dict) -> dict:
@@ -154,6 +204,7 @@ def summarize_fracture(history: list[dict], probe: FractureProbe, final_host: di
         shear_fraction=shear,
         initiation_threshold_fraction=INITIATION_FRACTION,
     )
+    out.update(probe.pieces_summary(final_host))
     if probe.bond_graph:
         broken, broken_tensile, broken_shear = broken_pairs_by_mode(*probe.pair_state(final_host))
         out.update(

@@ -110,3 +110,63 @@ class FragmentCounter:
         masses = (sizes[big][order] * self.mass[0]).tolist() if self.n else []
         share = float(sizes.max() * self.mass[0] / self.mass.sum()) if sizes.size else 0.0
         return {"labels": labels, "count": int(big.sum()), "volumes": volumes, "masses": masses, "largest_share": share}
+
+
+# The paper's reading of its pictures: a piece is a connected region of rock that looks intact, its
+# particles' damage below PAPER_CRACK_DAMAGE, linked through lattice neighbours (reference distance at
+# most LATTICE_NEIGHBOUR dx: the 6 nearest of the cubic lattice), counted from 1% and 5% of the mass
+PAPER_CRACK_DAMAGE = 0.5
+LATTICE_NEIGHBOUR = 1.05
+PIECE_MASS_SHARES = (0.01, 0.05)
+
+
+def _piece_counts(comp: np.ndarray, member: np.ndarray, mass: np.ndarray, total_mass: float) -> dict:
+    """Counts of the components (labels `comp` of the `member` particles) of at least each share in
+    PIECE_MASS_SHARES of `total_mass`, and the shares of those of at least the smallest, largest first."""
+    masses = np.bincount(comp[member], weights=mass[member])
+    shares = np.sort(masses / total_mass)[::-1]
+    out = {f"{round(100 * f)}pct": int(np.count_nonzero(shares >= f)) for f in PIECE_MASS_SHARES}
+    out["shares"] = [float(x) for x in shares[shares >= min(PIECE_MASS_SHARES)]]
+    return out
+
+
+class PaperPieceCounter:
+    """Pieces as the paper reads its pictures: connected regions of breakable particles with damage <
+    PAPER_CRACK_DAMAGE over lattice neighbours, and the share of the particles at damage >= it.
+    Particles that cannot fail (the platen layers of ucs, the rock at the pins of nscb) are the
+    loading's, not the specimen's, and belong to no piece (as in FragmentCounter)."""
+
+    def __init__(self, model):
+        i, j, _ = _each_pair_once(model)
+        X = model.reference_positions_host.astype(np.float64)
+        near = np.sum((X[i] - X[j]) ** 2, axis=1) <= (LATTICE_NEIGHBOUR * model.dx) ** 2
+        self.pair_i, self.pair_j = i[near], j[near]
+        self.n = model.particle_count
+        self.mass = model.particle_mass_host.astype(np.float64)
+        self.total_mass = float(self.mass.sum())
+        self.breakable = model.particle_breakable_host.astype(bool)
+
+    def __call__(self, damage: np.ndarray) -> dict:
+        rock = (damage < PAPER_CRACK_DAMAGE) & self.breakable
+        comp = _components(self.n, self.pair_i, self.pair_j, rock[self.pair_i] & rock[self.pair_j])
+        out = _piece_counts(comp, rock, self.mass, self.total_mass)
+        out["cracked_share"] = float(np.mean(damage >= PAPER_CRACK_DAMAGE))
+        return out
+
+
+class SeparatedPieceCounter:
+    """Pieces that have come apart: components of the breakable particles over the pairs the law has not
+    broken (DamageLaw.pair_state: q < 1) with both ends breakable, from 1% and 5% of the mass."""
+
+    def __init__(self, model):
+        self.pair_i, self.pair_j, self.pair_index = _each_pair_once(model)
+        self.n = model.particle_count
+        self.mass = model.particle_mass_host.astype(np.float64)
+        self.total_mass = float(self.mass.sum())
+        self.breakable = model.particle_breakable_host.astype(bool)
+
+    def __call__(self, pair_softening: np.ndarray) -> dict:
+        keep = ((pair_softening[self.pair_index] < 1.0) & self.breakable[self.pair_i] & self.breakable[self.pair_j])
+        comp = _components(self.n, self.pair_i, self.pair_j, keep)
+        return _piece_counts(comp, self.breakable, self.mass, self.total_mass)
+

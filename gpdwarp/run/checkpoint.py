@@ -89,7 +89,8 @@ def restore_solver(solver, state, arrays: dict, flags: dict, recompute_only: boo
 # Plain-data snapshots of scene probes -------------------------------------------------------
 
 # objects rebuilt from the model when the scene is built again, or holding device data
-_SKIP_CLASSES = {"Model", "GPDSolver", "State", "FragmentCounter", "Material"}
+_SKIP_CLASSES = {"Model", "GPDSolver", "State", "FragmentCounter", "Material", "PaperPieceCounter",
+                 "SeparatedPieceCounter"}
 
 
 def _is_project_object(value) -> bool:

@@ -74,10 +74,28 @@ class HistoryRecorder:
             self._file = open(self.path, "w", newline="")
             self._writer = csv.DictWriter(self._file, fieldnames=list(row))
             self._writer.writeheader()
+        new = [k for k in row if k not in self._writer.fieldnames]
+        if new:
+            # a column the rows so far lack (a run resumed from a checkpoint of an older gpdwarp): the file
+            # is rewritten with it, NaN in the earlier rows
+            self._widen(list(self._writer.fieldnames) + new)
         # one write of the whole line, flushed: a reader (or a kill) never sees half a row
         self._file.write(_csv_line(self._writer.fieldnames, row))
         self._file.flush()
         self.rows.append(dict(row))
+
+    def _widen(self, fieldnames: list[str]) -> None:
+        self._file.close()
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "w", newline="") as f:
+            f.write(",".join(fieldnames) + "\r\n")
+            for old in self.rows:
+                f.write(_csv_line(fieldnames, old))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
+        self._file = open(self.path, "a", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=fieldnames)
 
     def close(self) -> None:
         if self._file is not None:
@@ -90,10 +108,11 @@ def _csv_row(row: dict) -> dict:
 
 
 def _csv_line(fieldnames, row: dict) -> str:
+    """One CSV line of `row` in the order of `fieldnames`, NaN where the row has no value."""
     import io
 
     buf = io.StringIO()
-    csv.DictWriter(buf, fieldnames=fieldnames).writerow(_csv_row(row))
+    csv.DictWriter(buf, fieldnames=fieldnames, restval=repr(float("nan"))).writerow(_csv_row(row))
     return buf.getvalue()
 
 

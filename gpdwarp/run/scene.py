@@ -46,6 +46,21 @@ def release_time_param() -> Param:
                  "fault: 10 dx / c_R; docs/fracture.md)", low=0.0, high=1.0e-3, optional=True)
 
 
+def fault_law_params() -> dict:
+    """A scene's parameters that are options of the fault law (gpdwarp/core/laws/fault.py): `release` and
+    `discrete_bands`."""
+    return {
+        "release": Param(None, "", "fault law: how a crack takes its cohesion, linear over release_time or "
+                         "cohesive (Wu's phase field, G_I / G_II); none = linear (docs/fracture.md)", kind=str,
+                         choices=("linear", "cohesive"), optional=True),
+        "discrete_bands": Param(False, "", "fault law: pairs between two complete cracks become frictional "
+                                "contacts (docs/fracture.md)", kind=bool),
+    }
+
+
+FAULT_LAW_OPTIONS = ("release", "discrete_bands")
+
+
 def check_law_options(p: dict, names) -> dict:
     """The scene parameters `names` that are options of damage laws, as the solver's options; ParameterError
     where one is set (not none or false) for a law that does not have it, naming the laws that do."""

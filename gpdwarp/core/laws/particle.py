@@ -10,6 +10,7 @@ kernels/damage.py. Fragments are the components of the intact particles over the
 
 from __future__ import annotations
 
+import numpy as np
 import warp as wp
 
 from gpdwarp.core.laws.base import DamageLaw, register_law
@@ -51,3 +52,12 @@ class ParticleLaw(DamageLaw):
         damage_kernels.launch_interaction_factor(m, solver, self, state, state.time)
         correction_kernels.launch_correction(m, solver)
         damage_kernels.launch_stress(m, solver, self, before, state, state.time, 0.0)
+
+    @classmethod
+    def pair_state(cls, model, host):
+        """A pair is broken once either end has failed (it is released) or a released particle cuts it."""
+        q, mode = super().pair_state(model, host)
+        cut = host.get("pair_broken")
+        if cut is not None:
+            q = np.where(cut[: model.pair_count] != 0, 1.0, q)
+        return q, mode
