@@ -5,5 +5,5 @@ Import as `gpdwarp.kernels.<topic>`.
 
 KERNEL_MODULES = (
     "sph", "neighbours", "material", "correction", "stress", "damage", "pairs", "phasefield", "forces", "contact",
-    "integrate", "floor", "residual", "tensor", "facets",
+    "integrate", "floor", "residual", "tensor", "facets", "fault",
 )

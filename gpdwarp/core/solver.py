@@ -174,6 +174,7 @@ class GPDSolver:
                                  particle_damage_dissipation=wp.clone(state.particle_damage_dissipation))
         self.law.stress(self, before, state)
         force_kernels.launch_forces(m, self, state, state.particle_force)
+        self.law.add_forces(self, state, 0.0)
         contact_kernels.launch_plane_contact(m, state, state.time, 0.0)
         contact_kernels.launch_cylinder_contact(m, state, state.time, 0.0)
         self._update_contact_activity(state)
@@ -187,7 +188,7 @@ class GPDSolver:
 
     def step(self, state_in: State, state_out: State, dt: float) -> None:
         """Advance from state_in (time t) to state_out (time t + dt): kick-drift, the law's damage
-        update and stress pass, forces, bar ends, plane, cylinder and particle contact, kick."""
+        update and stress pass, forces (the continuum's, the law's own), bar ends, plane, cylinder and particle contact, kick."""
         m = self.model
         if not state_in.force_valid:
             self.update_forces(state_in)
@@ -195,6 +196,7 @@ class GPDSolver:
         integrate_kernels.launch_kick_drift(m, state_in, state_out, dt)
         self.law.step(self, state_in, state_out, t_new, dt)
         force_kernels.launch_forces(m, self, state_out, state_out.particle_force)
+        self.law.add_forces(self, state_out, dt)
         wp.copy(state_out.particle_external_work, state_in.particle_external_work)
         contact_kernels.launch_bar_planes(m, state_in, state_out, t_new, dt)
         contact_kernels.launch_plane_contact(m, state_out, t_new, dt, previous=state_in)

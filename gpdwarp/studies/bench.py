@@ -344,8 +344,8 @@ def format_report(report: dict) -> str:
 
 
 # the step of a law against the default law's, at 60k: the goals the issues that built them set (the speed
-# issue's for the pair law)
-LAW_STEP_GOALS = {"pair": 1.3}
+# issue's for the pair law, "Faults that slide"'s for the fault law)
+LAW_STEP_GOALS = {"pair": 1.3, "fault": 1.5}
 
 
 def _bench_laws(result: dict) -> list[str]:

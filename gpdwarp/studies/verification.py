@@ -87,12 +87,12 @@ def single_defect(damage_law: str, stop_stress: float, max_failed: int = 500, dx
 
 
 def notched_bar(dx: float = 2.0e-3, speed: float = 0.2, duration: float = 500.0e-6, damage_law: str = "pair",
-                material: Material | None = None) -> dict:
+                material: Material | None = None, law_options: dict | None = None) -> dict:
     """A 60 x 20 x 10 mm bar of uniform strength with a notch (a slit a quarter of its height deep
     at mid-length, x = 30 mm), its end layers clamped and pulled apart at `speed` [m/s] each after
     a 20 us ramp (prescribed, elastic), run for `duration` [s]. The known answer: one mode I crack
     from the notch tip through the ligament. Returns model, solver, final state, the energy the
-    damage dissipated [J] and the reference positions [m]."""
+    damage dissipated [J] and the reference positions [m]. law_options: the law's own (DamageLaw.options)."""
     mat = material or Material()
     L, W, T = 0.060, 0.020, 0.010
     builder = ModelBuilder(mat, dx)
@@ -101,7 +101,7 @@ def notched_bar(dx: float = 2.0e-3, speed: float = 0.2, duration: float = 500.0e
     X = np.concatenate(builder._positions)
     left, right = X[:, 0] < 1.5 * dx, X[:, 0] > L - 1.5 * dx
     model = builder.finalize("cpu", breakable=~(left | right))
-    solver = GPDSolver(model, damage=True, damage_law=damage_law)
+    solver = GPDSolver(model, damage=True, damage_law=damage_law, **(law_options or {}))
     a, b = model.state(), model.state()
     dt = solver.stable_time_step()
     ramp = 20.0e-6

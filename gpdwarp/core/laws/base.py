@@ -129,6 +129,10 @@ class DamageLaw:
         copies of the state's damage, stress and energy arrays, which the pass reads."""
         raise NotImplementedError
 
+    def add_forces(self, solver, state, dt: float) -> None:
+        """The law's own forces, added to state.particle_force after the continuum's (the fault law's band
+        contacts); dt = 0 at a given state (no history advanced). Default: none."""
+
     def reset(self, solver, state) -> None:
         """After a state was loaded (restart): rebuild what derives from it (the solver has reset its own)."""
 

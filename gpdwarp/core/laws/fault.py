@@ -1,0 +1,208 @@
+"""The fault law (`damage_law = fault`): a crack plane per particle, fixed at its onset, that once its
+cohesion is spent is a closed frictional fault (after Fei and Choo 2020, 2021; kernels/fault.py has the
+equations).
+
+A particle that meets its 3D Hoek-Brown criterion gets a crack normal (tensile in Griffith's tension
+regime, else on Coulomb's plane of the crack's sliding friction, the conjugate that continues its
+neighbours'); its stress is g(d) S_rock + (1 - g(d)) S_crack, the crack open (no traction across it,
+the stress along it kept) or closed (the compression across it kept, the shear on it capped at
+mu_r p_N, the slip kept per particle). d rises from 0 to 1 over `release_time` after onset (route (a)
+of the issue "Faults that slide": elastic-brittle as the paper's law, the release taking its time).
+The friction work is the ledger's own term (`friction_dissipation`). No particle leaves the sums; the
+correction matrices stay the intact ones.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+from gpdwarp.core.laws.base import CRACK_DAMAGE, DamageLaw, pair_ends, register_law
+from gpdwarp.kernels import correction as correction_kernels
+from gpdwarp.kernels import fault as fault_kernels
+from gpdwarp.kernels.material import RESIDUAL_FRICTION
+
+# the release time tau_c in units of dx / c_R, the time a crack running at the Rayleigh speed takes to
+# cross a particle: over 10 crossings a failure sheds its load gently enough that its neighbours carry it
+# (the prototype of the issue: 1 crossing cascades through 93% of the prism, 10 grows one band from one
+# point; docs/fracture.md has the measured range 3-30)
+RELEASE_CROSSINGS = 10.0
+# how a crack takes its cohesion: linear over release_time (route (a)) or by the cohesive phase field (route (b))
+RELEASES = ("linear", "cohesive")
+# route (b)'s phase-field length in dx (the phase field law's, gpdwarp/core/laws/phasefield.py)
+PHASE_FIELD_LENGTH_RATIO = 1.0
+# the benchmarked state: a crack on this share of the particles, half released, at 45 degrees
+BENCH_CRACK_FRACTION = 0.1
+
+
+def coulomb_plane_angle(friction: float) -> float:
+    """beta = 45 deg - phi / 2 [rad], tan phi = friction: the angle of Coulomb's plane to sigma_1."""
+    return 0.25 * math.pi - 0.5 * math.atan(friction)
+
+
+@register_law
+class FaultLaw(DamageLaw):
+    name = "fault"
+    description = ("a crack plane per particle, released over release_time, then a closed frictional fault "
+                   "(Fei and Choo; kernels/fault.py)")
+    options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
+               "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
+               "discrete_bands": False}
+    damage_title = "crack damage"
+    damage_continuous = True
+    ledger_names = ("friction_dissipation", "band_contact_energy")
+
+    def __init__(self, solver, **options):
+        super().__init__(solver, **options)
+        model = solver.model
+        n, d = model.particle_count, model.device
+        self.cut_over_cracks = bool(self.cut_over_cracks)
+        self.discrete_bands = bool(self.discrete_bands)
+        # with cut_over_cracks or discrete_bands the force kernel skips the cut pairs, as for a law that
+        # releases particles (the interaction factors stay 1: only the solver's cut pairs leave the sums)
+        self.releases_particles = self.cut_over_cracks or self.discrete_bands
+        if self.cut_over_cracks and self.discrete_bands:
+            raise ValueError("cut_over_cracks and discrete_bands are two ways to cut the pairs at a crack: "
+                             "choose one (cut_over_cracks re-forms the correction, discrete_bands keeps it)")
+        self.friction = float(RESIDUAL_FRICTION if self.friction is None else self.friction)
+        self.plane_angle = float(coulomb_plane_angle(self.friction) if self.plane_angle is None else self.plane_angle)
+        if self.release_time is None:
+            self.release_time = RELEASE_CROSSINGS * model.dx / model.material.rayleigh_wave_speed
+        self.release_time = float(self.release_time)
+        # each particle's crack: normal (reference frame, zero while intact), slip strain vector on its
+        # plane, damage d, open (1) or closed (0), its friction work [J], and the strain of the last step
+        # (the energy the return and the release take out of the explicit step)
+        self.fault_normal = wp.zeros(n, dtype=wp.vec3, device=d)
+        self.fault_slip = wp.zeros(n, dtype=wp.vec3, device=d)
+        self.fault_damage = wp.zeros(n, dtype=float, device=d)
+        self.fault_open = wp.zeros(n, dtype=wp.int32, device=d)
+        self.friction_work = wp.zeros(n, dtype=float, device=d)
+        self.fault_last_strain = wp.zeros(n, dtype=wp.mat33, device=d)
+        # the shear on the plane at onset [Pa]: with residual_strength > 0 a closed crack keeps that share of
+        # it as a cohesion beside its friction (RFPA's residual strength, Tang 1997)
+        self.residual_strength = float(self.residual_strength or 0.0)
+        self.fault_peak_shear = wp.zeros(n, dtype=float, device=d)
+        # route (b), release = cohesive: the phase field's damage of the cracked particles (this step's, the
+        # last step's, a sweep buffer), the driving force H and its value at onset Y0 [J/m^3], over the
+        # phase field's length l = dx (kernels/fault.py)
+        if self.mode_rule not in fault_kernels.MODE_RULES:
+            raise ValueError(f"mode_rule = {self.mode_rule!r} is not accepted: one of {', '.join(fault_kernels.MODE_RULES)}")
+        if self.release not in RELEASES:
+            raise ValueError(f"release = {self.release!r} is not accepted: one of {', '.join(RELEASES)}")
+        self.cohesive = self.release == "cohesive"
+        self.phase_length = PHASE_FIELD_LENGTH_RATIO * model.dx
+        k = n if self.cohesive else 1
+        self.fault_damage_previous = wp.zeros(k, dtype=float, device=d)
+        self.fault_damage_scratch = wp.zeros(k, dtype=float, device=d)
+        self.fault_driving = wp.zeros(k, dtype=float, device=d)
+        self.fault_threshold = wp.zeros(k, dtype=float, device=d)
+        # obscuration (Denoual and Hild 2000): the time [s] the nearest crack's zone reaches each particle,
+        # growing at obscuration_speed [m/s] from each onset (0: no obscuration)
+        self.obscuration_speed = float(self.obscuration_speed or 0.0)
+        m = n if self.obscuration_speed > 0.0 else 1
+        self.fault_obscured = wp.full(m, 1.0e30, dtype=float, device=d)
+        self.fault_obscured_next = wp.full(m, 1.0e30, dtype=float, device=d)
+        # discrete bands: the tangential spring of each band pair [m], its length when cut [m], and each particle's half of its band
+        # pairs' spring energy [J] (kernels/fault.py apply_band_contact)
+        pairs = max(model.pair_count, 1) if self.discrete_bands else 1
+        self.band_spring = wp.zeros(pairs, dtype=wp.vec3, device=d)
+        self.band_rest = wp.zeros(pairs, dtype=float, device=d)
+        self.band_energy = wp.zeros(n if self.discrete_bands else 1, dtype=float, device=d)
+
+    def step(self, solver, state_in, state_out, time, dt):
+        solver.ensure_correction()
+        if self.cut_over_cracks:
+            # the pairs over the cracks completed last step
+            fault_kernels.launch_cut_pairs_over_cracks(solver.model, solver, self)
+            # the correction over the pairs left
+            correction_kernels.launch_correction(solver.model, solver)
+        if self.discrete_bands:
+            # the pairs between two complete cracks become frictional contacts (add_forces)
+            fault_kernels.launch_cut_band_pairs(solver.model, solver, self, state_in, state_out)
+        if self.obscuration_speed > 0.0:
+            fault_kernels.launch_obscuration(solver.model, solver, self)
+        if self.cohesive:
+            fault_kernels.launch_cohesive_damage(solver.model, solver, state_in, self, dt)
+        fault_kernels.launch_stress_fault(solver.model, solver, self, state_in, state_out, time)
+
+    def add_forces(self, solver, state, dt):
+        if self.discrete_bands:
+            fault_kernels.launch_band_contact(solver.model, solver, self, state, dt)
+
+    def reset(self, solver, state):
+        # the solver has cleared its cut pairs: the band pairs from the cracks (their springs are the law's)
+        if self.discrete_bands:
+            fault_kernels.launch_cut_band_pairs(solver.model, solver, self, state, state, restoring=True)
+
+    def stress(self, solver, before, state):
+        solver.ensure_correction()
+        if self.cohesive:
+            wp.copy(self.fault_damage_previous, self.fault_damage)
+        fault_kernels.launch_stress_fault(solver.model, solver, self, before, state, state.time, stepping=False)
+
+    def output_arrays(self):
+        return {"fault_damage": self.fault_damage.numpy(), "fault_open": self.fault_open.numpy(),
+                "fault_normal": self.fault_normal.numpy(), "fault_slip": self.fault_slip.numpy(),
+                "friction_work": self.friction_work.numpy(),
+                **({"band_energy": self.band_energy.numpy()} if self.discrete_bands else {})}
+
+    # ---------------------------------------------------------------- hand-made states
+
+    def set_cracks(self, state, particles, normal, damage: float) -> None:
+        """Cracks by hand: the `particles` failed at t = 0 with crack normal `normal` (one vec3, or one per
+        particle; reference frame) and damage `damage`, their slip zero."""
+        particles = np.atleast_1d(np.asarray(particles))
+        normals = np.broadcast_to(np.asarray(normal, np.float64), (len(particles), 3))
+        for array, value in ((state.particle_damage, int(fault_kernels.FAULT_SHEAR)), (state.particle_damage_time, 0.0),
+                             (self.fault_normal, normals / np.linalg.norm(normals, axis=1)[:, None]),
+                             (self.fault_damage, damage), (self.fault_slip, 0.0)):
+            host = array.numpy().copy()  # a copy on any device, assigned back
+            host[particles] = value
+            array.assign(host)
+
+    def open_pore(self, solver, state, particle):
+        """A released flaw: the particle fully cracked on a plane inclined at 45 degrees to the y axis (the
+        ucs prism's load axis), the sliding crack of Ashby and Sammis's wing-crack model (a particle with
+        one crack plane still carries what a fault carries, so the law's defect is a flaw, not a cavity)."""
+        self.set_cracks(state, particle, (1.0, 1.0, 0.0), 1.0)
+        solver.reset_caches(state)
+
+    def prepare_benchmark(self, solver, state):
+        """Every k-th particle (BENCH_CRACK_FRACTION) cracked at 45 degrees, half released."""
+        n = solver.model.particle_count
+        self.set_cracks(state, np.arange(0, n, int(round(1.0 / BENCH_CRACK_FRACTION))), (1.0, 1.0, 0.0), 0.5)
+
+    # ---------------------------------------------------------------- host side
+
+    @classmethod
+    def damage_field(cls, model, host):
+        return host["fault_damage"].astype(np.float32)
+
+    @classmethod
+    def frame_fields(cls, model, host):
+        """`crack_normal` (reference frame; zero where intact), `crack_open` (1 open, 0 closed or intact) and
+        `crack_slip` (the slip strain's size on the plane)."""
+        cracked = (host["particle_damage"] != 0)[:, None]
+        return {"crack_normal": np.where(cracked, host["fault_normal"], 0.0).astype(np.float32),
+                "crack_open": np.where(cracked[:, 0], host["fault_open"], 0).astype(np.int32),
+                "crack_slip": np.linalg.norm(host["fault_slip"], axis=1).astype(np.float32)}
+
+    @classmethod
+    def pair_state(cls, model, host):
+        """A pair is cut where both ends are fully cracked (d >= CRACK_DAMAGE), or one is and its crack is
+        open; else softened by its more damaged end, whose mode it takes."""
+        owner, neighbour = pair_ends(model)
+        d = host["fault_damage"]
+        full_open = (d >= CRACK_DAMAGE) & (host["fault_open"] != 0)
+        damage = host["particle_damage"]
+        cut = ((d[owner] >= CRACK_DAMAGE) & (d[neighbour] >= CRACK_DAMAGE)) | full_open[owner] | full_open[neighbour]
+        q = np.where(cut, 1.0, np.minimum(np.maximum(d[owner], d[neighbour]), 0.99))
+        mode = np.where(d[owner] >= d[neighbour], damage[owner], damage[neighbour])
+        return q, mode
+
+    @classmethod
+    def ledger_terms(cls, host):
+        return {"friction_dissipation": float(np.sum(host["friction_work"], dtype=np.float64)),
+                "band_contact_energy": float(np.sum(host["band_energy"], dtype=np.float64)) if "band_energy" in host else 0.0}

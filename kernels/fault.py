@@ -1,0 +1,829 @@
+"""The fault law (`damage_law = fault`): a crack plane per particle that, once its cohesion is spent, is a
+closed frictional fault (after Fei and Choo 2020, CMAME 369, 113265, and 2021, CMAME 376, 113655).
+
+Everything here is in the reference frame of the total-Lagrangian solver (Green-Lagrange strain E,
+second Piola-Kirchhoff stress S), so a crack's normal n, fixed at its onset, turns with the particle
+and the law is objective without a spin term (as the tensor law's D, kernels/tensor.py).
+
+**Onset and plane** (`fault_plane`). An intact breakable particle whose stress meets its 3D
+Hoek-Brown criterion gets a crack normal n for good. Mode (`mode_rule`): `tension` (the default, the
+other laws' rule) tensile when the tension s3 < 0 reaches TENSILE_MODE_FRACTION (half) of the particle's
+uniaxial tensile strength, the failure near the criterion's tension cut-off, whatever the compression
+along it (s1 >= s2 >= s3 compression positive); `griffith` tensile in Griffith's (1924) regime of a crack
+under compression, s3 < 0 and s1 + 3 s3 <= 0. In the ucs prism at 120 MPa a first failure has s3 of
+about -3 MPa, under half of the 6.9 MPa: shear by either rule. Tensile: n along the most tensile
+principal direction; else shear, n in the plane
+of the largest and least principal directions at theta = 90 deg - beta from sigma_1, beta the
+plane's angle to sigma_1. beta defaults to Coulomb's plane of the crack's own sliding friction,
+45 deg - phi_r / 2 with tan phi_r = mu_r (29.5 deg for mu_r = 0.6; Fei and Choo's choice); the
+Hoek-Brown tangent at zero confinement (phi = 61 deg, beta = 15 deg) keeps the axial load along
+the cracks (docs/fracture.md). Of the two conjugate planes, the one whose normal continues the
+damaged neighbours' (kernels/facets.py facet_score; ties by the particle's index).
+
+**Stress** (`fault_stress`): S = g(d) S_b + (1 - g(d)) S_c, S_b = C : E the intact rock's, S_c the
+crack's. With t = S_b n, t_n = n . t, t_t = t - t_n n:
+- open (t_n > 0: the crack's own opening w_n = t_n / (lambda + 2 mu) is positive): no traction
+  across the plane, the stress along it kept, S_c = P S_b P - lambda / (lambda + 2 mu) t_n P,
+  P = I - n n: the stress of the rock with the crack opened and slid freely (the minimum of the
+  energy over the crack's displacement jump); psi_c = psi_b - t_n^2 / (2 (lambda + 2 mu)) - |t_t|^2 / (2 mu);
+- closed: the crack carries the normal compression in full and a shear traction t_t - mu s,
+  s the slip strain vector on the plane (the crack's jump over its band, E_s = sym(n (x) s),
+  s . n = 0, kept per particle): stick while |t_t - mu s| <= mu_r p_N, p_N = -t_n; slip beyond, s
+  returned so that the shear traction is mu_r p_N exactly along the slip. S_c = S_b - mu (n (x) s +
+  s (x) n), psi_c = psi_b - t_t . s + mu |s|^2 / 2. While open, s follows the free jump (s = t_t / mu,
+  no energy at fixed strain), so a crack that closes again sticks where it closed.
+So a fully damaged particle carries what a closed frictional fault carries, no more, no less.
+
+**Release** (route (a), `release_damage`): d rises linearly from 0 to 1 over the release time tau_c
+after onset (g = 1 - d), no fracture energy; the crack is then a frictional fault.
+
+**Release, route (b)** (`release = cohesive`, after Wu 2017's phase-field cohesive zone model with
+Fei and Choo's driving forces): d follows the phase-field equation of the particles that have a crack,
+
+    (G / (pi l)) (2 - 2 d - 2 l^2 lap d) = -g'(d) H,   g(d) = (1 - d)^2 / ((1 - d)^2 + M d (1 - d / 2)),
+
+(Wu's linear softening: alpha(d) = 2 d - d^2, c0 = pi, p = -1/2), M = 2 G / (pi l Y0) so that d starts
+exactly at the particle's onset whatever l (-g'(0) Y0 = 2 G / (pi l)): Y0 the driving force at onset,
+H >= Y0 its history. Mode I: H = max over time of t_n^2 / (2 (lambda + 2 mu)), G = G_I; mode II (Palmer
+and Rice): H = Y0 + W, Y0 = (tau_p - tau_r)^2 / (2 mu) at onset and W the slip work integral of
+(tau - tau_r) |d gamma| on the plane since (tau the intact rock's shear on it, gamma the strain's shear on
+it), G = G_II; for Wu's M this makes L = mu G_II / (tau_p - tau_r)^2 the process zone (E' G_I / sigma_t^2
+in tension). The equation is solved by JACOBI_SWEEPS sweeps a step (`solve_cohesive_damage`: a bisection
+for each particle's d with its neighbours' held), d never falling and rising by at most dt / tau_c a
+step (delay damage, Allix and Deu 1997). The Laplacian is the phase field's (kernels/phasefield.py,
+Brookshaw's SPH form); particles with no crack keep d = 0 (they have no plane to degrade on).
+
+**Obscuration** (an option, `obscuration_speed` > 0; Denoual and Hild 2000): a crack obscures a zone
+around it that grows at obscuration_speed from its onset, and no new crack nucleates inside it: a
+failure there only continues a neighbour's crack in its plane (it lies within half a spacing of the
+plane and takes its normal, `continued_plane`), else the crack beside it shields it and it does not
+fail. Each particle's obscuration time T (when the nearest zone reaches it) follows the eikonal
+update T_i = min(T_i, T_j + |X_ij| / v) over its neighbours once per step (`propagate_obscuration`;
+exact while the zones grow by less than a support radius a step, 30 km/s here), seeded by the onsets.
+
+**Energy.** Per step, at the step's strain E and from the last step's state: first the slip return
+at the old d (friction), then the new d at the new slip (damage). Each frees energy at fixed E; as
+for the residual law (kernels/residual.py, "Energy") the explicit step's second half-kick already
+uses the new stress, so each books V [psi_before - psi_after - 0.5 (S_before - S_after) : (E - E_n)],
+E_n the last step's strain: the friction work into `friction_work` (the ledger's own term), the rest
+into the damage dissipation. At fixed E the slip return lowers psi (it is a return onto a convex
+set at fixed normal traction), and so does d as long as the crack holds less energy than the rock.
+"""
+
+import warp as wp
+
+from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
+from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.material import TENSILE_MODE_FRACTION, cauchy_stress, failure_mode
+from gpdwarp.kernels.stress import bonded_gradient_sum, kept_law_inputs, kept_law_outputs, strain_and_stress
+
+wp.set_module_options({"enable_backward": False})
+
+# modes written to the state's damage code
+FAULT_TENSILE = wp.constant(1)
+FAULT_SHEAR = wp.constant(2)
+# a crack counts as complete (option cut_over_cracks: the pairs over it are cut) from this damage on
+CRACK_COMPLETE = 0.95
+# how a failure's mode is chosen (fault_plane)
+MODE_BY_TENSION = wp.constant(0)
+MODE_GRIFFITH = wp.constant(1)
+MODE_RULES = ("tension", "griffith")
+# a particle's crack counts as open in the outputs (and separates its pairs) from this opening on:
+# its normal traction t_n against the tensile strength's scale (1e-6 of sigma_t: any tension)
+OPEN_TOLERANCE = 1.0e-6
+
+
+@wp.func
+def fault_plane(i: int, S: wp.mat33, plane_angle: float, tensile_strength: float, mode_rule: int,
+                neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
+                damage: wp.array[wp.int32], normal: wp.array[wp.vec3]):
+    """(mode, n) of particle i failing at the tension-positive stress S [Pa] (its principal axes in the
+    reference frame). Mode: MODE_BY_TENSION, tensile when the most tensile principal stress reaches
+    TENSILE_MODE_FRACTION of the particle's uniaxial tensile strength [Pa] (the failure is near the
+    criterion's tension cut-off; the other laws' rule, kernels/material.py onset_mode); MODE_GRIFFITH,
+    Griffith's regimes (tensile where s3 < 0 and s1 + 3 s3 <= 0). Tensile: n along the most tensile
+    direction; shear: n at 90 deg - plane_angle [rad] from the most compressive one, of the conjugate pair
+    the one that continues the damaged neighbours' normals."""
+    t_max, t_min, axis_max, axis_min = principal_axes(S)
+    # compression positive: s1 = -t_min, s3 = -t_max
+    tensile = t_max >= TENSILE_MODE_FRACTION * tensile_strength
+    if mode_rule == MODE_GRIFFITH:
+        tensile = t_max > 0.0 and -t_min - 3.0 * t_max <= 0.0
+    if tensile:
+        return FAULT_TENSILE, oriented_normal(axis_max)
+    theta = 0.5 * wp.pi - plane_angle
+    a = wp.cos(theta) * axis_min
+    b = wp.sin(theta) * axis_max
+    n_plus = oriented_normal(a + b)
+    n_minus = oriented_normal(a - b)
+    s_plus = facet_score(i, n_plus, neighbour_offsets, neighbour_indices, damage, normal)
+    s_minus = facet_score(i, n_minus, neighbour_offsets, neighbour_indices, damage, normal)
+    n = n_minus
+    if s_plus > s_minus or (s_plus == s_minus and wp.randi(wp.rand_init(20261219, i)) % 2 == 0):
+        n = n_plus
+    return FAULT_SHEAR, n
+
+
+@wp.func
+def continued_plane(i: int, dx: float, reference_position: wp.array[wp.vec3], neighbour_offsets: wp.array[wp.int32],
+                    neighbour_indices: wp.array[wp.int32], damage: wp.array[wp.int32], normal: wp.array[wp.vec3]):
+    """(mode, n) of the crack of particle i continuing the nearest older crack among its neighbours in whose
+    plane it lies (|n_q . (X_i - X_q)| <= dx / 2), or (0, 0) when it lies in none."""
+    Xi = reference_position[i]
+    best = float(1.0e30)
+    mode = int(0)
+    n_best = wp.vec3(0.0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        q = neighbour_indices[k]
+        if damage[q] == 0:
+            continue
+        n = normal[q]
+        rel = Xi - reference_position[q]
+        if wp.abs(wp.dot(rel, n)) <= 0.5 * dx:
+            r = wp.dot(rel, rel)
+            if r < best:
+                best = r
+                mode = damage[q]
+                n_best = n
+    return mode, n_best
+
+
+@wp.kernel
+def propagate_obscuration(
+    particle_offset: int,
+    reference_position: wp.array[wp.vec3],
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    obscured_in: wp.array[float],
+    inverse_speed: float,
+    # outputs
+    obscured_out: wp.array[float],
+):
+    """T_i = min(T_i, T_j + |X_ij| / v) over the neighbours j: the time the nearest obscuration zone reaches i."""
+    i = wp.tid() + particle_offset
+    t = obscured_in[i]
+    Xi = reference_position[i]
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbour_indices[k]
+        t = wp.min(t, obscured_in[j] + wp.length(Xi - reference_position[j]) * inverse_speed)
+    obscured_out[i] = t
+
+
+def launch_obscuration(model, solver, law):
+    """One eikonal update of the law's obscuration times (double-buffered, so any thread count gives the
+    same times)."""
+    launch_split(propagate_obscuration, model, solver.threads,
+                 inputs=[model.particle_reference_position, model.neighbour_offsets, model.neighbour_indices,
+                         law.fault_obscured, 1.0 / law.obscuration_speed],
+                 outputs=[law.fault_obscured_next])
+    law.fault_obscured, law.fault_obscured_next = law.fault_obscured_next, law.fault_obscured
+
+
+@wp.kernel
+def cut_pairs_over_cracks(
+    reference_position: wp.array[wp.vec3],
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    fault_damage: wp.array[float],
+    crack_damage: float,
+    # outputs
+    particle_dirty: wp.array[wp.int32],
+    pair_broken: wp.array[wp.uint8],
+):
+    """Option cut_over_cracks: for each flagged particle i (a neighbour's crack completed), its pairs (i, k)
+    that reach over a fully cracked neighbour j (j sees them under an obtuse angle, the Gabriel test of
+    kernels/correction.py) are cut for good, so that i's strain is no longer read across the crack's slip;
+    the flag stays for kernels/correction.py to re-form L_i over the pairs left."""
+    i = wp.tid()
+    if particle_dirty[i] == 0:
+        return
+    start = neighbour_offsets[i]
+    end = neighbour_offsets[i + 1]
+    xi = reference_position[i]
+    for k in range(start, end):
+        if pair_broken[k] != wp.uint8(0):
+            continue
+        xk = reference_position[neighbour_indices[k]]
+        for q in range(start, end):
+            j = neighbour_indices[q]
+            if q != k and fault_damage[j] >= crack_damage:
+                a = xi - reference_position[j]
+                b = xk - reference_position[j]
+                if wp.dot(a, b) < -0.01 * wp.length(a) * wp.length(b):
+                    pair_broken[k] = wp.uint8(1)
+                    break
+
+
+def launch_cut_pairs_over_cracks(model, solver, law):
+    wp.launch(cut_pairs_over_cracks, dim=model.particle_count,
+              inputs=[model.particle_reference_position, model.neighbour_offsets, model.neighbour_indices,
+                      law.fault_damage, CRACK_COMPLETE],
+              outputs=[solver.particle_dirty, solver.pair_broken], device=model.device)
+
+
+@wp.func
+def crack_stress(Sb: wp.mat33, psi_b: float, n: wp.vec3, slip: wp.vec3, lame_lambda: float, shear_modulus: float,
+                 friction: float, cohesion: float, slide: int):
+    """(S_c, psi_c, slip_new, open) of the crack part at the intact stress Sb [Pa] and energy density psi_b
+    [J/m^3], normal n and slip strain `slip` (module docstring); slide = 0 keeps the slip (no return)."""
+    t = Sb * n
+    tn = wp.dot(t, n)
+    tt = t - tn * n
+    eye = wp.identity(n=3, dtype=float)
+    if tn > 0.0:
+        cn = lame_lambda + 2.0 * shear_modulus
+        P = eye - wp.outer(n, n)
+        Sc = P * Sb * P - (lame_lambda / cn * tn) * P
+        psi_c = psi_b - 0.5 * tn * tn / cn - 0.5 * wp.dot(tt, tt) / shear_modulus
+        return Sc, psi_c, tt / shear_modulus, 1
+    s = slip
+    if slide != 0:
+        tau = tt - shear_modulus * s
+        size = wp.length(tau)
+        cap = friction * (-tn) + cohesion
+        if size > cap:
+            s = s + ((size - cap) / (shear_modulus * size)) * tau
+    Sc = Sb - shear_modulus * (wp.outer(n, s) + wp.outer(s, n))
+    psi_c = psi_b - wp.dot(tt, s) + 0.5 * shear_modulus * wp.dot(s, s)
+    return Sc, psi_c, s, 0
+
+
+@wp.func
+def fault_stress(Sb: wp.mat33, psi_b: float, g: float, n: wp.vec3, slip: wp.vec3, lame_lambda: float,
+                 shear_modulus: float, friction: float, cohesion: float, slide: int):
+    """(S, psi, slip_new, open) of a cracked particle: g S_b + (1 - g) S_c and its energy density."""
+    Sc, psi_c, s, is_open = crack_stress(Sb, psi_b, n, slip, lame_lambda, shear_modulus, friction, cohesion, slide)
+    return g * Sb + (1.0 - g) * Sc, g * psi_b + (1.0 - g) * psi_c, s, is_open
+
+
+@wp.func
+def release_damage(time: float, onset_time: float, release_time: float):
+    """Route (a): d rising linearly from 0 at onset to 1 after release_time [s]."""
+    if release_time <= 0.0:
+        return 1.0
+    return wp.clamp((time - onset_time) / release_time, 0.0, 1.0)
+
+
+# Wu's linear-softening shape parameter p of the cohesive degradation, and the Jacobi sweeps a step
+COHESIVE_SHAPE = -0.5
+JACOBI_SWEEPS = 3
+# the degradation's factor M = 2 G / (pi l Y0) where Y0 is this small: no crack has none
+MIN_THRESHOLD = 1.0e-3
+
+
+@wp.func
+def cohesive_degradation(d: float, M: float):
+    """Wu's g(d) = (1 - d)^2 / ((1 - d)^2 + M d (1 + p d)), p = COHESIVE_SHAPE; M < 0 marks route (a): 1 - d."""
+    if M < 0.0:
+        return 1.0 - d
+    a = (1.0 - d) * (1.0 - d)
+    return a / (a + M * d * (1.0 + COHESIVE_SHAPE * d))
+
+
+@wp.func
+def cohesive_slope(d: float, M: float):
+    """-g'(d) of cohesive_degradation (>= 0)."""
+    a = (1.0 - d) * (1.0 - d)
+    b = M * d * (1.0 + COHESIVE_SHAPE * d)
+    da = -2.0 * (1.0 - d)
+    db = M * (1.0 + 2.0 * COHESIVE_SHAPE * d)
+    den = a + b
+    return -(da * den - a * (da + db)) / (den * den)
+
+
+@wp.func
+def degradation_factor(threshold: float, fracture_energy: float, length: float):
+    """M = 2 G / (pi l Y0) of a crack with onset driving force Y0 [J/m^3] (route (b))."""
+    return 2.0 * fracture_energy / (wp.pi * length * wp.max(threshold, MIN_THRESHOLD))
+
+
+@wp.kernel
+def solve_cohesive_damage(
+    particle_offset: int,
+    reference_position: wp.array[wp.vec3],
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    damage_code: wp.array[wp.int32],
+    driving: wp.array[float],
+    threshold: wp.array[float],
+    damage_floor: wp.array[float],
+    damage_in: wp.array[float],
+    fracture_energy: float,
+    shear_fracture_energy: float,
+    length: float,
+    max_increment: float,
+    # outputs
+    damage_out: wp.array[float],
+):
+    """One Jacobi sweep of the cohesive phase-field equation (module docstring) from damage_in: each cracked
+    particle's d in [floor, floor + max_increment] (and <= 1) with its neighbours' d held; 0 without a crack."""
+    i = wp.tid() + particle_offset
+    code = damage_code[i]
+    if code == 0:
+        damage_out[i] = 0.0
+        return
+    Xi = reference_position[i]
+    l2 = length * length
+    K = float(0.0)
+    B = float(0.0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        j = neighbour_indices[k]
+        X_ij = Xi - reference_position[j]
+        c = -2.0 * wp.dot(X_ij, pair_gradient[k]) / wp.dot(X_ij, X_ij) * l2
+        K += c
+        B += c * damage_in[j]
+    G = shear_fracture_energy
+    if code == 1:
+        G = fracture_energy
+    M = degradation_factor(threshold[i], G, length)
+    # R(d) - LHS(d) with R = -g'(d) H / A, A = G / (pi l), LHS = 2 (1 - B) + 2 d (K - 1)
+    scale = driving[i] * wp.pi * length / G
+    lo = damage_floor[i]
+    hi = wp.min(1.0, lo + max_increment)
+    f_lo = cohesive_slope(lo, M) * scale - 2.0 * (1.0 - B) - 2.0 * lo * (K - 1.0)
+    if f_lo <= 0.0:
+        damage_out[i] = lo
+        return
+    f_hi = cohesive_slope(hi, M) * scale - 2.0 * (1.0 - B) - 2.0 * hi * (K - 1.0)
+    if f_hi >= 0.0:
+        damage_out[i] = hi
+        return
+    for it in range(24):
+        mid = 0.5 * (lo + hi)
+        f_mid = cohesive_slope(mid, M) * scale - 2.0 * (1.0 - B) - 2.0 * mid * (K - 1.0)
+        if f_mid > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    damage_out[i] = 0.5 * (lo + hi)
+
+
+def launch_cohesive_damage(model, solver, state, law, dt):
+    """JACOBI_SWEEPS sweeps from the law's damage (also the floor), the new damage left in law.fault_damage and
+    the last step's in law.fault_damage_previous (the stress pass books the energy between them)."""
+    mat = model.material
+    wp.copy(law.fault_damage_previous, law.fault_damage)
+    src, dst = law.fault_damage, law.fault_damage_scratch
+    for _ in range(JACOBI_SWEEPS):
+        launch_split(solve_cohesive_damage, model, solver.threads,
+                     inputs=[model.particle_reference_position, model.neighbour_offsets, model.neighbour_indices,
+                             model.pair_gradient, state.particle_damage, law.fault_driving, law.fault_threshold,
+                             law.fault_damage_previous, src, mat.fracture_energy, mat.shear_fracture_energy,
+                             law.phase_length, float(dt / law.release_time) if law.release_time > 0.0 else 1.0],
+                     outputs=[dst])
+        src, dst = dst, src
+    if src is not law.fault_damage:
+        wp.copy(law.fault_damage, src)
+
+
+@wp.kernel
+def compute_stress_fault(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    particle_sigma_c: wp.array[float],
+    particle_breakable: wp.array[wp.int32],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    damage_in: wp.array[wp.int32],
+    damage_time_in: wp.array[float],
+    damage_dissipation_in: wp.array[float],
+    lame_lambda: float,
+    shear_modulus: float,
+    hb_m: float,
+    hb_s: float,
+    friction: float,
+    plane_angle: float,
+    tensile_ratio: float,
+    mode_rule: int,
+    release_time: float,
+    reference_position: wp.array[wp.vec3],
+    dx: float,
+    obscure: int,
+    obscured: wp.array[float],
+    cohesive: int,
+    fracture_energy: float,
+    shear_fracture_energy: float,
+    length: float,
+    damage_previous: wp.array[float],
+    cut: int,
+    residual_strength: float,
+    stepping: int,
+    time: float,
+    # outputs
+    deformation_gradient: wp.array[wp.mat33],
+    stress: wp.array[wp.mat33],
+    pk1_corrected: wp.array[wp.mat33],
+    strain_energy: wp.array[float],
+    damage_out: wp.array[wp.int32],
+    damage_time_out: wp.array[float],
+    damage_dissipation_out: wp.array[float],
+    fault_normal: wp.array[wp.vec3],
+    fault_slip: wp.array[wp.vec3],
+    fault_damage: wp.array[float],
+    fault_open: wp.array[wp.int32],
+    friction_work: wp.array[float],
+    last_strain: wp.array[wp.mat33],
+    driving: wp.array[float],
+    threshold: wp.array[float],
+    peak_shear: wp.array[float],
+    particle_dirty: wp.array[wp.int32],
+    damage_counter: wp.array[wp.int32],
+):
+    """Stress of the fault law (module docstring): intact particles elastic with the Hoek-Brown check on
+    their stress; cracked ones the split on their plane, the slip returned and d released at this step's
+    time (stepping = 1) or held (stepping = 0: forces at a given state, the slip returned at fixed strain,
+    nothing released). Each particle reads and writes only its own crack state; the neighbours' normals are
+    read for a new crack's plane only where their cracks are older than this step (damage_in)."""
+    i = wp.tid() + particle_offset
+    d_code = damage_in[i]
+    t_fail = damage_time_in[i]
+    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
+                            interaction, cut)
+    L = particle_correction[i]
+    grad_u = h * L
+    F = wp.identity(n=3, dtype=float) + grad_u
+    deformation_gradient[i] = F
+    E, Sb = strain_and_stress(grad_u, lame_lambda, shear_modulus)
+    psi_b = 0.5 * wp.ddot(Sb, E)
+    E_last = E
+    if stepping != 0:
+        E_last = last_strain[i]
+    last_strain[i] = E
+    V = particle_volume[i]
+    dissipated = damage_dissipation_in[i]
+    if d_code == 0 and particle_breakable[i] != 0:
+        if failure_mode(cauchy_stress(F, Sb), particle_sigma_c[i], hb_m, hb_s) != 0:
+            mode = int(0)
+            n = wp.vec3(0.0)
+            if obscure != 0 and obscured[i] <= time:
+                # inside a crack's zone: only a continuation of a neighbour's crack in its plane
+                mode, n = continued_plane(i, dx, reference_position, neighbour_offsets, neighbour_indices,
+                                          damage_in, fault_normal)
+            else:
+                mode, n = fault_plane(i, Sb, plane_angle, tensile_ratio * particle_sigma_c[i], mode_rule,
+                                      neighbour_offsets, neighbour_indices, damage_in, fault_normal)
+            if mode != 0:
+                d_code = mode
+                t_fail = time
+                fault_normal[i] = n
+                fault_slip[i] = wp.vec3(0.0)
+                fault_damage[i] = 0.0
+                wp.atomic_add(damage_counter, 0, 1)
+                # the shear the plane carried as it failed (a residual cohesion's scale)
+                t_on = Sb * n
+                peak_shear[i] = wp.length(t_on - wp.dot(t_on, n) * n)
+                if cohesive != 0:
+                    # the driving force at onset: where the cohesive equation starts (module docstring)
+                    t0 = Sb * n
+                    tn0 = wp.dot(t0, n)
+                    y0 = 0.5 * wp.max(tn0, 0.0) * wp.max(tn0, 0.0) / (lame_lambda + 2.0 * shear_modulus)
+                    if mode == 2:
+                        excess = wp.length(t0 - tn0 * n) - friction * wp.max(-tn0, 0.0)
+                        y0 = 0.5 * excess * excess / shear_modulus
+                    threshold[i] = wp.max(y0, MIN_THRESHOLD)
+                    driving[i] = threshold[i]
+                if obscure != 0:
+                    obscured[i] = wp.min(obscured[i], time)
+    damage_out[i] = d_code
+    damage_time_out[i] = t_fail
+    S = Sb
+    psi = psi_b
+    if d_code != 0:
+        n = fault_normal[i]
+        d_old = fault_damage[i]
+        M = float(-1.0)
+        if cohesive != 0:
+            d_old = damage_previous[i]
+            G = shear_fracture_energy
+            if d_code == 1:
+                G = fracture_energy
+            M = degradation_factor(threshold[i], G, length)
+        g_old = cohesive_degradation(d_old, M)
+        slip_old = fault_slip[i]
+        # friction: the slip returned at the old d
+        cohesion = residual_strength * peak_shear[i]
+        S1, psi1, s_held, o1 = fault_stress(Sb, psi_b, g_old, n, slip_old, lame_lambda, shear_modulus, friction,
+                                            cohesion, 0)
+        S2, psi2, s_new, is_open = fault_stress(Sb, psi_b, g_old, n, slip_old, lame_lambda, shear_modulus, friction,
+                                                cohesion, 1)
+        friction_work[i] = friction_work[i] + (psi1 - psi2 - 0.5 * wp.ddot(S1 - S2, E - E_last)) * V
+        # damage: the new d at the new slip (route (b): solved before this pass, in fault_damage)
+        d_new = d_old
+        if cohesive != 0:
+            d_new = fault_damage[i]
+        elif stepping != 0:
+            d_new = wp.max(d_old, release_damage(time, t_fail, release_time))
+        S3, psi3, s_same, o3 = fault_stress(Sb, psi_b, cohesive_degradation(d_new, M), n, s_new, lame_lambda,
+                                            shear_modulus, friction, cohesion, 0)
+        if cohesive != 0 and stepping != 0:
+            # the driving force for the next step's damage: the crack-normal tension (mode I), the slip work
+            # beyond friction on the plane (mode II)
+            t = Sb * n
+            tn = wp.dot(t, n)
+            if d_code == 1:
+                driving[i] = wp.max(driving[i], 0.5 * wp.max(tn, 0.0) * wp.max(tn, 0.0)
+                                    / (lame_lambda + 2.0 * shear_modulus))
+            else:
+                dE = E - E_last
+                dgamma = 2.0 * (dE * n - wp.dot(n, dE * n) * n)
+                excess = wp.length(t - tn * n) - friction * wp.max(-tn, 0.0)
+                driving[i] = driving[i] + wp.max(excess, 0.0) * wp.length(dgamma)
+        dissipated += (psi2 - psi3 - 0.5 * wp.ddot(S2 - S3, E - E_last)) * V
+        fault_slip[i] = s_new
+        fault_damage[i] = d_new
+        if cut == 2 and d_old < CRACK_COMPLETE and d_new >= CRACK_COMPLETE:
+            # the crack completes: the neighbours' pairs over it are cut at the next step
+            particle_dirty[i] = 1
+            for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+                particle_dirty[neighbour_indices[k]] = 1
+        fault_open[i] = is_open
+        S = S3
+        psi = psi3
+    damage_dissipation_out[i] = dissipated
+    stress[i] = cauchy_stress(F, S)
+    pk1_corrected[i] = F * S * L
+    strain_energy[i] = psi * V
+
+
+def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=True):
+    mat = model.material
+    launch_split(
+        compute_stress_fault,
+        model,
+        solver.threads,
+        inputs=[*kept_law_inputs(model, solver, state_in, state_out), mat.shear_modulus, mat.hb_m, mat.hb_s,
+                law.friction, law.plane_angle, mat.tensile_strength_ratio, MODE_RULES.index(law.mode_rule),
+                law.release_time, model.particle_reference_position, model.dx,
+                int(law.obscuration_speed > 0.0), law.fault_obscured, int(law.cohesive), mat.fracture_energy,
+                mat.shear_fracture_energy, law.phase_length, law.fault_damage_previous, 2 if law.cut_over_cracks else int(law.discrete_bands),
+                law.residual_strength, int(stepping), float(time)],
+        outputs=[*kept_law_outputs(solver, state_out), law.fault_normal, law.fault_slip, law.fault_damage,
+                 law.fault_open, law.friction_work, law.fault_last_strain, law.fault_driving, law.fault_threshold,
+                 law.fault_peak_shear, solver.particle_dirty, solver.damage_counter],
+    )
+
+
+@wp.kernel
+def evaluate_fault_stress(
+    strain: wp.array[wp.mat33],
+    normal: wp.array[wp.vec3],
+    slip: wp.array[wp.vec3],
+    g: wp.array[float],
+    lame_lambda: float,
+    shear_modulus: float,
+    friction: float,
+    cohesion: float,
+    slide: int,
+    # outputs
+    stress: wp.array[wp.mat33],
+    energy: wp.array[float],
+    slip_out: wp.array[wp.vec3],
+    open_out: wp.array[wp.int32],
+):
+    """fault_stress over arrays of states (used by tests): PK2 stress [Pa] and energy density [J/m^3]."""
+    i = wp.tid()
+    E = strain[i]
+    Sb = lame_lambda * wp.trace(E) * wp.identity(n=3, dtype=float) + 2.0 * shear_modulus * E
+    S, psi, s, o = fault_stress(Sb, 0.5 * wp.ddot(Sb, E), g[i], normal[i], slip[i], lame_lambda, shear_modulus,
+                                friction, cohesion, slide)
+    stress[i] = S
+    energy[i] = psi
+    slip_out[i] = s
+    open_out[i] = o
+
+
+@wp.kernel
+def evaluate_fault_plane(
+    stress: wp.array[wp.mat33],
+    plane_angle: float,
+    tensile_strength: float,
+    mode_rule: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    damage: wp.array[wp.int32],
+    normal_in: wp.array[wp.vec3],
+    # outputs
+    mode: wp.array[wp.int32],
+    normal: wp.array[wp.vec3],
+):
+    """fault_plane over an array of stress states with no damaged neighbours (used by tests)."""
+    i = wp.tid()
+    m, n = fault_plane(i, stress[i], plane_angle, tensile_strength, mode_rule, neighbour_offsets, neighbour_indices,
+                       damage, normal_in)
+    mode[i] = m
+    normal[i] = n
+
+
+# Discrete bands (option discrete_bands; the issue's last step, after the discontinuous SPH of Xia et al.
+# 2025): a pair whose two ends are both complete cracks (d >= CRACK_COMPLETE) is taken out of the
+# continuum for good (pair_broken = BAND_PAIR; the correction re-formed over the pairs left) and becomes a
+# frictional contact between its two particles:
+#     normal:     f_n = k g e,  g = r_0 - |x_ij| > 0 (closer than when the pair was cut: r_0, so that the contact
+#                 starts unloaded and the cut creates no energy), e = x_ij / |x_ij|,
+#     tangential: an elastic spring s (the relative tangential displacement since the pair closed, advanced
+#                 by (v_i - v_j) dt, the drift's own increment), f_t = -k s, capped at mu_r f_n (Coulomb),
+#     separated (g <= 0): no force, the spring reset.
+# k = c V_i V_j / |X_ij|, c = 18 K / (pi delta^4) bond-based peridynamics' micromodulus (Silling 2000, delta
+# the support radius): a neighbourhood of such pairs carries the rock's bulk modulus in compression, so a
+# closed band is as stiff across as the rock it replaced. Each particle gathers over its own band pairs and
+# writes its own force, spring and energies (the pair's two entries evolve as mirror images); it books half
+# the pair's spring energy (`band_energy`, the ledger's `band_contact_energy`) and half its friction work
+# (into friction_work, the ledger's friction_dissipation).
+# The cut changes the strain the continuum reads at i (the pairs left, the intact L): `cut_band_pairs`
+# books the jump of i's strain energy at the step's displacement as re-forming energy (the ledger's
+# reform_energy, as for the particle law's re-formed corrections) and gives the stress kernel the last
+# step's strain over the pairs left, so that its friction and damage booking sees no jump.
+BAND_PAIR = wp.constant(wp.uint8(2))
+
+
+@wp.func
+def band_energy_density(h: wp.mat33, L: wp.mat33, lame_lambda: float, shear_modulus: float, g: float, n: wp.vec3,
+                        slip: wp.vec3, friction: float, cohesion: float):
+    """(psi, E) of a cracked particle at the gradient sum h (its slip held)."""
+    E, Sb = strain_and_stress(h * L, lame_lambda, shear_modulus)
+    S, psi, s, o = fault_stress(Sb, 0.5 * wp.ddot(Sb, E), g, n, slip, lame_lambda, shear_modulus, friction,
+                                cohesion, 0)
+    return psi, E
+
+
+@wp.kernel
+def cut_band_pairs(
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    reference_position: wp.array[wp.vec3],
+    displacement_in: wp.array[wp.vec3],
+    displacement: wp.array[wp.vec3],
+    damage: wp.array[wp.int32],
+    fault_damage: wp.array[float],
+    fault_normal: wp.array[wp.vec3],
+    fault_slip: wp.array[wp.vec3],
+    peak_shear: wp.array[float],
+    threshold: wp.array[float],
+    reform_in: wp.array[float],
+    crack_damage: float,
+    lame_lambda: float,
+    shear_modulus: float,
+    friction: float,
+    residual_strength: float,
+    cohesive: int,
+    fracture_energy: float,
+    shear_fracture_energy: float,
+    length: float,
+    restoring: int,
+    # outputs
+    pair_broken: wp.array[wp.uint8],
+    band_rest: wp.array[float],
+    last_strain: wp.array[wp.mat33],
+    reform_out: wp.array[float],
+):
+    """The pairs of particle i whose ends are both complete cracks leave the continuum (BAND_PAIR), each
+    contact's rest length the pair's present length. i's correction stays the intact one: re-formed over
+    the pairs left it is near-singular deep in a band (the eigenvalue floor lets L grow 20-fold there, and
+    a run at dx 5 mm blew up); with the intact L the strain over the pairs left is what the continuum still
+    holds of i, and the forces (the same pairs, the same L) stay the gradient of the strain energy. The jump
+    of i's strain energy at this displacement is booked into the re-forming energy (block comment).
+    restoring = 1 (a state loaded, cracks made by hand): the band pairs marked again, the rest lengths of
+    those without one set, nothing booked."""
+    i = wp.tid()
+    reform = reform_in[i]
+    if fault_damage[i] >= crack_damage:
+        ui = displacement[i]
+        ui0 = displacement_in[i]
+        xi = reference_position[i] + ui
+        h_full = wp.mat33(0.0)
+        h_cut = wp.mat33(0.0)
+        h0_cut = wp.mat33(0.0)
+        cut = int(0)
+        for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+            j = neighbour_indices[k]
+            broken = pair_broken[k]
+            if broken == wp.uint8(0) and fault_damage[j] >= crack_damage:
+                pair_broken[k] = BAND_PAIR
+                if restoring != 0 and band_rest[k] > 0.0:
+                    continue  # a loaded state's band pairs: their rest lengths and springs are the checkpoint's
+                band_rest[k] = wp.length(xi - reference_position[j] - displacement[j])
+                if restoring != 0:
+                    continue  # cracks made by hand: the contact from here, nothing booked
+                cut += 1
+                h_full += wp.outer(displacement[j] - ui, pair_gradient[k])
+            elif broken == wp.uint8(0):
+                term = wp.outer(displacement[j] - ui, pair_gradient[k])
+                h_full += term
+                h_cut += term
+                h0_cut += wp.outer(displacement_in[j] - ui0, pair_gradient[k])
+        if cut > 0:
+            L = particle_correction[i]
+            M = float(-1.0)
+            if cohesive != 0:
+                G = shear_fracture_energy
+                if damage[i] == 1:
+                    G = fracture_energy
+                M = degradation_factor(threshold[i], G, length)
+            g = cohesive_degradation(fault_damage[i], M)
+            n = fault_normal[i]
+            cohesion = residual_strength * peak_shear[i]
+            psi_full, E_full = band_energy_density(h_full, L, lame_lambda, shear_modulus, g, n, fault_slip[i], friction,
+                                                   cohesion)
+            psi_cut, E_cut = band_energy_density(h_cut, L, lame_lambda, shear_modulus, g, n, fault_slip[i], friction,
+                                                 cohesion)
+            reform += (psi_cut - psi_full) * particle_volume[i]
+            psi0, E0 = band_energy_density(h0_cut, L, lame_lambda, shear_modulus, g, n, fault_slip[i], friction,
+                                           cohesion)
+            last_strain[i] = E0
+    reform_out[i] = reform
+
+
+def launch_cut_band_pairs(model, solver, law, state_in, state_out, restoring=False):
+    mat = model.material
+    wp.launch(cut_band_pairs, dim=model.particle_count,
+              inputs=[model.neighbour_offsets, model.neighbour_indices, model.pair_gradient, model.particle_volume,
+                      solver.particle_correction, model.particle_reference_position, state_in.particle_displacement,
+                      state_out.particle_displacement, state_in.particle_damage, law.fault_damage, law.fault_normal,
+                      law.fault_slip, law.fault_peak_shear, law.fault_threshold, state_in.particle_reform_energy,
+                      CRACK_COMPLETE, mat.lame_lambda, mat.shear_modulus, law.friction, law.residual_strength,
+                      int(law.cohesive), mat.fracture_energy, mat.shear_fracture_energy, law.phase_length,
+                      int(restoring)],
+              outputs=[solver.pair_broken, law.band_rest, law.fault_last_strain, state_out.particle_reform_energy],
+              device=model.device)
+
+
+@wp.kernel
+def apply_band_contact(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_broken: wp.array[wp.uint8],
+    reference_position: wp.array[wp.vec3],
+    particle_volume: wp.array[float],
+    displacement: wp.array[wp.vec3],
+    velocity: wp.array[wp.vec3],
+    band_rest: wp.array[float],
+    micromodulus: float,
+    friction: float,
+    dt: float,
+    # outputs
+    band_spring: wp.array[wp.vec3],
+    band_energy: wp.array[float],
+    friction_work: wp.array[float],
+    force: wp.array[wp.vec3],
+):
+    """The frictional contacts of particle i's band pairs (the block comment above), added to its force."""
+    i = wp.tid() + particle_offset
+    Xi = reference_position[i]
+    ui = displacement[i]
+    vi = velocity[i]
+    Vi = particle_volume[i]
+    f = wp.vec3(0.0)
+    energy = float(0.0)
+    work = float(0.0)
+    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+        if pair_broken[k] != BAND_PAIR:
+            continue
+        j = neighbour_indices[k]
+        X = Xi - reference_position[j]
+        x = X + ui - displacement[j]
+        R = wp.length(X)
+        r = wp.length(x)
+        gap = band_rest[k] - r
+        if gap <= 0.0 or r < 1.0e-9 * R:
+            band_spring[k] = wp.vec3(0.0)
+            continue
+        e = x / r
+        stiffness = micromodulus * Vi * particle_volume[j] / R
+        fn = stiffness * gap
+        s = band_spring[k] + (vi - velocity[j]) * dt
+        s = s - wp.dot(s, e) * e
+        size = wp.length(s)
+        cap = friction * fn
+        if stiffness * size > cap:
+            kept = cap / stiffness
+            work += 0.5 * cap * (size - kept)
+            s = s * (kept / size)
+            size = kept
+        band_spring[k] = s
+        f += fn * e - stiffness * s
+        energy += 0.25 * stiffness * (gap * gap + size * size)
+    force[i] = force[i] + f
+    band_energy[i] = energy
+    friction_work[i] = friction_work[i] + work
+
+
+def launch_band_contact(model, solver, law, state, dt):
+    mat = model.material
+    micromodulus = 18.0 * (mat.lame_lambda + 2.0 / 3.0 * mat.shear_modulus) / (3.141592653589793 * model.support_radius ** 4)
+    launch_split(apply_band_contact, model, solver.threads,
+                 inputs=[model.neighbour_offsets, model.neighbour_indices, solver.pair_broken,
+                         model.particle_reference_position, model.particle_volume, state.particle_displacement,
+                         state.particle_velocity, law.band_rest, micromodulus, law.friction, float(dt)],
+                 outputs=[law.band_spring, law.band_energy, law.friction_work, state.particle_force])
+
+

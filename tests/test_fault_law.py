@@ -1,0 +1,372 @@
+"""The fault law (kernels/fault.py): its crack plane, its stress split against analytic answers, its
+friction work and energy, and the law in the solver (a flaw in compression, a notched bar in tension).
+
+Tolerances: the split is evaluated in float32; stresses of order 100 MPa carry a round-off of about
+1e-7 of the largest term, so tractions that vanish analytically are checked to 1e-5 of the stress
+scale (a hundred times the round-off, far below any physical traction: 1 kPa at 100 MPa).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import warp as wp
+
+from gpdwarp.core.laws.fault import coulomb_plane_angle
+from gpdwarp.core.material import Material
+from gpdwarp.kernels import fault as fk
+from gpdwarp.kernels.material import RESIDUAL_FRICTION
+
+MAT = Material()
+LAM, MU = MAT.lame_lambda, MAT.shear_modulus
+EPS = 1.0e-5  # relative: see the module docstring
+
+
+def split(E, n, s, g, slide=1, friction=RESIDUAL_FRICTION):
+    """The kernel's fault_stress over arrays: (S, psi, slip, open)."""
+    k = len(E)
+    out = [wp.zeros(k, dtype=wp.mat33), wp.zeros(k, dtype=float), wp.zeros(k, dtype=wp.vec3),
+           wp.zeros(k, dtype=wp.int32)]
+    wp.launch(fk.evaluate_fault_stress, dim=k,
+              inputs=[wp.array(np.asarray(E, np.float32), dtype=wp.mat33), wp.array(np.asarray(n, np.float32), dtype=wp.vec3),
+                      wp.array(np.asarray(s, np.float32), dtype=wp.vec3), wp.array(np.asarray(g, np.float32), dtype=float),
+                      LAM, MU, friction, 0.0, slide],
+              outputs=out)
+    return [a.numpy().astype(np.float64) for a in out]
+
+
+def bulk(E):
+    E = np.asarray(E, np.float64)
+    return LAM * np.trace(E, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) + 2.0 * MU * E
+
+
+def unit(v):
+    v = np.asarray(v, np.float64)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def sym(a, b):
+    return 0.5 * (np.einsum("...i,...j->...ij", a, b) + np.einsum("...i,...j->...ij", b, a))
+
+
+@pytest.fixture
+def states(rng):
+    """Random strains of 1e-3 and random crack normals."""
+    k = 200
+    A = rng.normal(0.0, 1.0e-3, (k, 3, 3))
+    return 0.5 * (A + A.transpose(0, 2, 1)), unit(rng.normal(size=(k, 3)))
+
+
+def test_an_open_crack_carries_no_traction_across_and_keeps_the_stress_along_it(states):
+    E, n = states
+    Sb = bulk(E)
+    opening = np.einsum("ki,kij,kj->k", n, Sb, n) > 0.0
+    S, psi, _, is_open = split(E[opening], n[opening], np.zeros((opening.sum(), 3)), np.zeros(opening.sum()))
+    n, Sb = n[opening], Sb[opening]
+    assert opening.sum() > 50 and np.all(is_open == 1)
+    scale = np.abs(Sb).max()
+    traction = np.einsum("kij,kj->ki", S, n)
+    assert np.abs(traction).max() < EPS * scale
+    # along the plane: P S_b P - lambda / (lambda + 2 mu) t_n P (the crack opened and slid freely)
+    P = np.eye(3) - np.einsum("ki,kj->kij", n, n)
+    tn = np.einsum("ki,kij,kj->k", n, Sb, n)
+    expected = P @ Sb @ P - (LAM / (LAM + 2 * MU) * tn)[:, None, None] * P
+    np.testing.assert_allclose(S, expected, rtol=0, atol=EPS * scale)
+
+
+def test_a_closed_crack_under_normal_compression_alone_carries_the_bulk_stress(states, rng):
+    """Uniaxial strain across the plane (pure normal compression on it) plus any strain along it that
+    puts no shear on it: the cracked particle carries what the intact rock carries, whatever g."""
+    _, n = states
+    k = len(n)
+    m = unit(np.cross(n, rng.normal(size=(k, 3))))
+    w = np.cross(n, m)
+    E = (-1.0e-3 * np.einsum("ki,kj->kij", n, n) + rng.normal(0, 5e-4, (k, 1, 1)) * np.einsum("ki,kj->kij", m, m)
+         + rng.normal(0, 5e-4, (k, 1, 1)) * np.einsum("ki,kj->kij", w, w))
+    S, _, s, is_open = split(E, n, np.zeros((k, 3)), rng.uniform(0, 1, k))
+    assert np.all(is_open == 0)
+    np.testing.assert_allclose(S, bulk(E), rtol=0, atol=EPS * np.abs(bulk(E)).max())
+    assert np.abs(s).max() == 0.0  # nothing to slide
+
+
+def test_a_slipping_crack_carries_mu_r_times_its_normal_compression_exactly(states, rng):
+    """Closed and sheared past friction: the shear traction on the plane is mu_r p_N exactly (g = 0), along
+    the direction the rock would shear it, and the normal traction the bulk's."""
+    _, n = states
+    k = len(n)
+    m = unit(np.cross(n, rng.normal(size=(k, 3))))
+    E = -1.0e-3 * np.einsum("ki,kj->kij", n, n) + 2.0e-3 * sym(n, m)  # shear 2 mu 1e-3 = 26 MPa > 0.6 x 21 MPa
+    S, _, s, is_open = split(E, n, np.zeros((k, 3)), np.zeros(k))
+    Sb = bulk(E)
+    assert np.all(is_open == 0)
+    t, tb = np.einsum("kij,kj->ki", S, n), np.einsum("kij,kj->ki", Sb, n)
+    tn, tbn = np.einsum("ki,ki->k", t, n), np.einsum("ki,ki->k", tb, n)
+    tau = t - tn[:, None] * n
+    np.testing.assert_allclose(tn, tbn, rtol=EPS)
+    np.testing.assert_allclose(np.linalg.norm(tau, axis=1), RESIDUAL_FRICTION * -tbn, rtol=EPS)
+    np.testing.assert_allclose(unit(tau), unit(tb - tbn[:, None] * n), atol=EPS)
+    np.testing.assert_allclose(np.einsum("ki,ki->k", s, n), 0.0, atol=1e-9)  # the slip lies in the plane
+
+
+def test_degradation_ends_at_the_bulk_and_the_crack(states):
+    """g = 1 is the intact rock, g = 0 the crack alone, and g mixes them linearly."""
+    E, n = states
+    k = len(E)
+    zero = np.zeros((k, 3))
+    S1, psi1, _, _ = split(E, n, zero, np.ones(k), slide=0)
+    S0, psi0, _, _ = split(E, n, zero, np.zeros(k), slide=0)
+    Sh, psih, _, _ = split(E, n, zero, np.full(k, 0.5), slide=0)
+    Sb = bulk(E)
+    scale = np.abs(Sb).max()
+    np.testing.assert_allclose(S1, Sb, rtol=0, atol=EPS * scale)
+    np.testing.assert_allclose(psi1, 0.5 * np.einsum("kij,kij->k", Sb, E), rtol=EPS)
+    np.testing.assert_allclose(Sh, 0.5 * (S0 + S1), rtol=0, atol=EPS * scale)
+    np.testing.assert_allclose(psih, 0.5 * (psi0 + psi1), rtol=EPS)
+    assert np.all(psi0 <= psi1 * (1 + EPS))  # the crack holds no more than the rock
+
+
+def test_energy_at_fixed_strain_never_rises_as_the_crack_slips_or_its_damage_grows(states):
+    """At a fixed strain, from a crack just formed (no slip): the slip's return lowers the energy, and so
+    does each rise of d at the returned slip (kernels/fault.py, "Energy"); and the stress is the derivative
+    of the energy at fixed slip and d (central differences)."""
+    E, n = states
+    k = len(E)
+    zero = np.zeros((k, 3))
+    for g in (1.0, 0.7, 0.3):
+        _, held, _, _ = split(E, n, zero, np.full(k, g), slide=0)
+        S, slid, s, _ = split(E, n, zero, np.full(k, g), slide=1)
+        assert np.all(slid <= held * (1 + EPS) + 1e-12)
+        previous = slid
+        for g_new in np.linspace(g, 0.0, 4)[1:]:
+            _, psi, _, _ = split(E, n, s, np.full(k, g_new), slide=0)
+            assert np.all(psi <= previous * (1 + EPS) + 1e-12)
+            previous = psi
+    # dpsi/dE = S at fixed slip and d: the returned state's slip held, a probe of 1e-6 in each component
+    # (the energy is quadratic on each branch, so central differences are exact but for round-off)
+    S, _, s, _ = split(E, n, zero, np.full(k, 0.5), slide=1)
+    h = 1.0e-6
+    for a, b in ((0, 0), (0, 1), (1, 2)):
+        dE = np.zeros((3, 3))
+        dE[a, b] = dE[b, a] = h if a == b else 0.5 * h  # psi(E + dE) - psi(E) = S_ab h either way
+        _, up, _, _ = split(E + dE, n, s, np.full(k, 0.5), slide=0)
+        _, down, _, _ = split(E - dE, n, s, np.full(k, 0.5), slide=0)
+        numeric = (up - down) / (2 * h)
+        # the float32 energy (a sum of terms of ~1e5 J/m^3 that partly cancel) carries ~0.06 J/m^3 of round-off
+        # (measured: 3e5 Pa of noise differenced over 2e-7): over 2e-6 that is ~3e4 Pa, 3e-4 of a 100 MPa
+        # stress; the stress components checked are those above 20% of the largest
+        big = np.abs(S[:, a, b]) > 0.2 * np.abs(S).max()
+        np.testing.assert_allclose(numeric[big], S[big, a, b], rtol=2e-3)
+
+
+def test_the_friction_work_of_a_slip_cycle_is_tau_r_times_the_slip():
+    """A crack under a fixed normal compression sheared back and forth past friction, booking as the kernel
+    does (the return's energy at fixed strain less the explicit step's half, kernels/fault.py "Energy"):
+    the total equals tau_r = mu_r p_N times the accumulated slip |ds|. In steady slip each step books
+    tau_r |ds| exactly; a step that turns from stick to slip books the trapezoid of its work, whose error is
+    at most mu |ds_step|^2 / 2 with ds_step the slip of that step: 2e-4 relative here (4 turns, 400 steps)."""
+    n = np.array([0.0, 1.0, 0.0])
+    m = np.array([1.0, 0.0, 0.0])
+    en = -1.0e-3
+    gamma = np.concatenate([np.linspace(0, 4e-3, 101), np.linspace(4e-3, -4e-3, 201)[1:], np.linspace(-4e-3, 0, 101)[1:]])
+    E_path = np.array([en * np.outer(n, n) + g * sym(n, m) for g in gamma])
+    s = np.zeros(3)
+    E_last = E_path[0]
+    work, slip = 0.0, 0.0
+    for E in E_path[1:]:
+        S1, psi1, _, _ = split([E], [n], [s], [0.0], slide=0)
+        S2, psi2, s_new, _ = split([E], [n], [s], [0.0], slide=1)
+        work += float(psi1[0] - psi2[0] - 0.5 * np.einsum("ij,ij->", S1[0] - S2[0], E - E_last))
+        slip += float(np.linalg.norm(s_new[0] - s))
+        s, E_last = s_new[0], E
+    p_n = -(LAM + 2 * MU) * en
+    assert slip > 5e-3  # it slid: sweeps of 16e-3 of shear strain in all, less the elastic parts
+    assert work == pytest.approx(RESIDUAL_FRICTION * p_n * slip, rel=2e-3)
+
+
+@pytest.mark.parametrize("rule, expected", [(fk.MODE_BY_TENSION, [2, 1, 1, 2, 1]), (fk.MODE_GRIFFITH, [2, 1, 1, 2, 2])])
+def test_the_mode_and_the_plane(rule, expected):
+    """Uniaxial compression gives a shear crack whose normal lies at 90 - beta from the load, beta = 45 -
+    atan(0.6) / 2 = 29.5 deg; uniaxial tension a tensile crack normal to it. The rules differ on a large
+    compression with a lateral tension past half the tensile strength (6 MPa here): tensile by the size of
+    the tension (near the criterion's tension cut-off), shear by Griffith's regime (s1 > 3 |s3|)."""
+    beta = coulomb_plane_angle(RESIDUAL_FRICTION)
+    assert math.degrees(beta) == pytest.approx(29.52, abs=0.01)
+    stresses = np.array([np.diag([0.0, -100e6, 0.0]), np.diag([0.0, 5e6, 0.0]), np.diag([4e6, -10e6, 0.0]),
+                         np.diag([2e6, -10e6, 0.0]), np.diag([4e6, -100e6, 0.0])], np.float32)
+    k = len(stresses)
+    mode, normal = wp.zeros(k, dtype=wp.int32), wp.zeros(k, dtype=wp.vec3)
+    empty = wp.zeros(k + 1, dtype=wp.int32)
+    wp.launch(fk.evaluate_fault_plane, dim=k,
+              inputs=[wp.array(stresses, dtype=wp.mat33), beta, 6.0e6, rule, empty, wp.zeros(1, dtype=wp.int32),
+                      wp.zeros(k, dtype=wp.int32), wp.zeros(k, dtype=wp.vec3)],
+              outputs=[mode, normal])
+    mode, normal = mode.numpy(), normal.numpy().astype(np.float64)
+    assert mode.tolist() == expected
+    angle_to_load = math.degrees(math.acos(abs(normal[0, 1])))
+    assert angle_to_load == pytest.approx(90.0 - math.degrees(beta), abs=1e-3)
+    assert abs(normal[1, 1]) == pytest.approx(1.0, abs=1e-6) and abs(normal[2, 0]) == pytest.approx(1.0, abs=1e-6)
+
+
+def fault_host(solver, state) -> dict:
+    return {**state.numpy(), **solver.output_arrays()}
+
+
+def test_a_flaw_in_compression_arrests_under_the_fault_law():
+    """The single defect of tests/test_pair_law.py (the uniform prism, one particle made a flaw by hand,
+    here a released crack inclined at 45 degrees, DamageLaw.open_pore) loaded to half the prism's strength,
+    92 MPa of 185: the failures it causes stay near it (Sammis and Ashby: short cracks that arrest), where
+    the particle law's cavity runs away (more than 500 failed by 41.5 MPa, tests/test_pair_law.py).
+    Asserted: fewer than 50 failures, all within 5 dx, at 92 MPa."""
+    from gpdwarp.studies.verification import single_defect
+
+    r = single_defect("fault", 92.0e6)
+    stress, failed, distance = r["stress"], r["failed"], r["distance"]
+    print(f"fault law at {stress / 1e6:.1f} MPa: {failed.sum()} failed, farthest {distance[failed].max():.1f} dx")
+    assert stress >= 92.0e6 and failed.sum() < 50 and distance[failed].max() <= 5.0  # measured: the flaw alone
+
+
+def test_notched_bar_breaks_along_one_crack_into_two_halves():
+    """The notched bar of gpdwarp.studies.verification pulled apart (500 us) under route (b), the cohesive
+    release (a crack that spends G_I): one tensile crack from the notch tip through the ligament, the bar
+    in two separated pieces (the pairs across fully cracked, open particles cut). Measured: 148 particles
+    fully cracked, all tensile, all within 1.5 dx of the notch plane x = 30 mm (the three layers that face
+    it); pieces of 41.7% and 38.5% of the mass (the clamped end layers, 2 of 30, and the crack's own
+    particles belong to none). Asserted: the cracked particles within 2 dx of the plane and tensile, 2
+    pieces of 35-50% each. (Under route (a), with no fracture energy, the release's waves crack the bar
+    far from the notch too: docs/fracture.md.)"""
+    from gpdwarp.parts.fragments import SeparatedPieceCounter
+    from gpdwarp.studies.verification import notched_bar
+
+    r = notched_bar(damage_law="fault", law_options={"release": "cohesive"})
+    model, solver, state, X = r["model"], r["solver"], r["state"], r["reference_positions"]
+    host = fault_host(solver, state)
+    d = host["fault_damage"]
+    crack = d >= 0.95
+    pieces = SeparatedPieceCounter(model)(solver.law.pair_state(model, host)[0])
+    print(f"cracked {crack.sum()}, tensile {np.count_nonzero(host['particle_damage'][crack] == 1)}, "
+          f"pieces {np.round(pieces['shares'], 3).tolist()}")
+    assert crack.any() and np.abs(X[crack, 0] - 0.030).max() <= 2.0 * model.dx
+    assert np.all(host["particle_damage"][crack] == 1)
+    assert pieces["5pct"] == 2 and all(0.35 < x < 0.5 for x in pieces["shares"][:2])
+
+
+def test_the_ledger_books_the_friction_work_and_closes():
+    """A coarse ucs run under the fault law (dx 5 mm, 20 m/s): friction work is a term of its own and the
+    balance closes as for the other laws at this size (tests/test_ucs_fracture.py: within 6%)."""
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios.ucs import UCS
+
+    run = Run(UCS({"dx": 5.0e-3, "speed": 20.0, "damage_law": "fault"}), None, quiet=True)
+    s = run.execute()
+    last = run.history[-1]
+    print(f"damage {last['damage_dissipation']:.3f} J, friction {last['friction_dissipation']:.3f} J, "
+          f"balance {100 * s['energy_balance_error_min']:+.2f}..{100 * s['energy_balance_error_max']:+.2f}%")
+    assert last["friction_dissipation"] > 0.0 and last["damage_dissipation"] > 0.0
+    assert abs(s["energy_balance_error_max"]) < 0.06 and abs(s["energy_balance_error_min"]) < 0.06
+
+
+def test_a_rotated_cracked_particle_keeps_its_frame():
+    """Objectivity: a block with cracks on 45 degree planes, strained past friction, then the same strain
+    with a rigid rotation of 90 degrees about z on top: the Cauchy stress is the rotated one, R sigma R^T
+    (the crack's normal lives in the reference frame and turns with the particle)."""
+    from helpers import block, set_displacement
+
+    model, solver = block((0.010, 0.010, 0.010), 2.0e-3, "cpu", damage=True, damage_law="fault")
+    X = model.reference_positions_host.astype(np.float64)
+    strain = np.array([[-4e-4, 6e-4, 0.0], [6e-4, -8e-4, 0.0], [0.0, 0.0, 1e-4]])
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    c = X.mean(axis=0)
+    stresses = []
+    for rotation in (np.eye(3), R):
+        state = model.state()
+        solver.law.set_cracks(state, np.arange(model.particle_count), (1.0, 1.0, 0.0), 1.0)
+        solver.reset_caches(state)
+        x = c + ((X - c) @ (np.eye(3) + strain).T) @ rotation.T
+        set_displacement(state, x - X)
+        solver.update_forces(state)
+        stresses.append(state.particle_stress.numpy().astype(np.float64))
+    expected = np.einsum("ij,pjk,lk->pil", R, stresses[0], R)
+    # the floor of a rigid 90 degree rotation in float32, 1e-6 E (tests/test_elastic_kernels.py; measured
+    # here 9 kPa on stresses of 32 MPa): a crack frame that did not turn would be off by the stress itself
+    np.testing.assert_allclose(stresses[1], expected, rtol=0, atol=1.0e-6 * MAT.youngs_modulus)
+    assert np.abs(stresses[1] - stresses[0]).max() > 0.3 * np.abs(stresses[0]).max()  # the rotation shows
+
+
+def band_pair(offset, velocity, dt, spring=(0.0, 0.0, 0.0), friction=RESIDUAL_FRICTION):
+    """Two particles 2 mm apart along x whose pair is a band contact (kernels/fault.py apply_band_contact),
+    rest length the reference distance; particle 1 displaced by `offset` and moving at `velocity` against
+    particle 0 at rest. Returns (forces [2, 3], springs [2, 3], band energies [2], friction work [2], k)."""
+    R, V, c = 2.0e-3, (2.0e-3) ** 3, 1.0e15
+    X = np.array([[0.0, 0.0, 0.0], [R, 0.0, 0.0]])
+    u = np.array([[0.0, 0.0, 0.0], offset])
+    v = np.array([[0.0, 0.0, 0.0], velocity])
+    s = np.array([np.negative(spring), spring], np.float32)
+    out = [wp.array(s, dtype=wp.vec3), wp.zeros(2, dtype=float), wp.zeros(2, dtype=float), wp.zeros(2, dtype=wp.vec3)]
+    wp.launch(fk.apply_band_contact, dim=2,
+              inputs=[0, wp.array([0, 1, 2], dtype=wp.int32), wp.array([1, 0], dtype=wp.int32),
+                      wp.array([2, 2], dtype=wp.uint8), wp.array(X, dtype=wp.vec3), wp.array([V, V], dtype=float),
+                      wp.array(u, dtype=wp.vec3), wp.array(v, dtype=wp.vec3), wp.array([R, R], dtype=float), c,
+                      friction, dt],
+              outputs=out)
+    f, spring_out, energy, work = [a.numpy().astype(np.float64) for a in (out[3], out[0], out[1], out[2])]
+    return f, spring_out, energy, work, c * V * V / R
+
+
+def test_a_band_contact_pushes_back_sticks_and_slides_at_mu_r_times_its_normal_force():
+    """The discrete band's contact (option discrete_bands) between two particles: closed by a gap g (10 um
+    against 2 mm) it pushes them apart with k g; a small tangential step (stick) gives the spring force
+    k s; a large one slides: the tangential force is mu_r times the normal force exactly, the slip beyond
+    the spring's reach booked as friction work mu_r f_n (s - s_cap) shared by the two ends; pulled apart
+    it carries nothing and forgets its spring. Forces equal and opposite throughout (momentum).
+    Tolerance: the gap is the difference of two 2 mm lengths in float32 (their ulp, 2.4e-10 m, is 2.4e-5
+    of g), so 1e-4 relative on what scales with g; the friction's split between the ends is exact."""
+    g, dt = 1.0e-5, 1.0e-7
+    TOL = 1.0e-4
+    f, s, energy, work, k = band_pair((-g, 0.0, 0.0), (0.0, 0.0, 0.0), dt)
+    np.testing.assert_allclose(f[1], [k * g, 0.0, 0.0], rtol=TOL, atol=TOL * k * g)
+    np.testing.assert_allclose(f[0], -f[1], rtol=TOL, atol=TOL * k * g)
+    np.testing.assert_allclose(energy.sum(), 0.5 * k * g * g, rtol=TOL)
+    # stick: a tangential step of 0.1 mu_r g, under the cap
+    step = 0.1 * RESIDUAL_FRICTION * g
+    f, s, energy, work, _ = band_pair((-g, 0.0, 0.0), (0.0, step / dt, 0.0), dt)
+    np.testing.assert_allclose(f[1], [k * g, -k * step, 0.0], rtol=TOL, atol=TOL * k * g)
+    assert np.all(work == 0.0)
+    # slide: a step of 3 mu_r g, three times what friction holds
+    step = 3.0 * RESIDUAL_FRICTION * g
+    f, s, energy, work, _ = band_pair((-g, 0.0, 0.0), (0.0, 0.0, step / dt), dt)
+    fn, ft = f[1, 0], np.hypot(f[1, 1], f[1, 2])
+    np.testing.assert_allclose(ft, RESIDUAL_FRICTION * fn, rtol=TOL)
+    assert f[1, 2] < 0.0  # against the slip
+    np.testing.assert_allclose(f[0], -f[1], rtol=TOL, atol=TOL * k * g)
+    cap = RESIDUAL_FRICTION * g  # the spring's reach at the cap: mu_r f_n / k
+    np.testing.assert_allclose(work.sum(), RESIDUAL_FRICTION * k * g * (step - cap), rtol=TOL)
+    np.testing.assert_allclose(work[0], work[1], rtol=1e-6)
+    # apart: nothing, the spring reset
+    f, s, energy, work, _ = band_pair((+g, 0.0, 0.0), (0.0, 0.0, 0.0), dt, spring=(0.0, 1.0e-7, 0.0))
+    assert np.all(f == 0.0) and np.all(s == 0.0) and np.all(energy == 0.0)
+
+
+def test_discrete_bands_cut_the_pairs_between_complete_cracks_and_the_ledger_closes():
+    """ucs at dx 5 mm and 20 m/s under the fault law with discrete_bands: pairs between two complete
+    cracks become band contacts (pair_broken = 2) and the ledger, with their spring energy and the
+    cut's re-forming energy booked, closes as the other laws' at this size (within 6%,
+    test_the_ledger_books_the_friction_work_and_closes)."""
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios.ucs import UCS
+
+    class Banded(UCS):
+        def build(self, device):
+            model, options = super().build(device)
+            return model, {**options, "discrete_bands": True}
+
+    run = Run(Banded({"dx": 5.0e-3, "speed": 20.0, "damage_law": "fault"}), None, quiet=True)
+    s = run.execute()
+    last = run.history[-1]
+    bands = int(np.count_nonzero(run.solver.pair_broken.numpy() == 2))
+    print(f"band pairs {bands}, contact energy {last['band_contact_energy']:.4f} J, friction "
+          f"{last['friction_dissipation']:.3f} J, reform {last['reform_energy']:+.4f} J, balance "
+          f"{100 * s['energy_balance_error_min']:+.2f}..{100 * s['energy_balance_error_max']:+.2f}%")
+    assert bands > 0 and last["band_contact_energy"] >= 0.0
+    assert abs(s["energy_balance_error_max"]) < 0.06 and abs(s["energy_balance_error_min"]) < 0.06
