@@ -114,7 +114,9 @@ class DamageLaw:
             accepted = ", ".join(self.options) or "none"
             raise ValueError(f"option {unknown[0]!r} is not one of damage_law {self.name!r}'s options ({accepted})")
         for key, default in self.options.items():
-            setattr(self, key, options.get(key, default))
+            # None is a scene's word for "the law's own": the default
+            value = options.get(key)
+            setattr(self, key, default if value is None else value)
 
     # ---------------------------------------------------------------- device side
 
