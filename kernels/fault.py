@@ -75,7 +75,6 @@ import warp as wp
 from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
 from gpdwarp.kernels.launch import launch_split
 from gpdwarp.kernels.material import TENSILE_MODE_FRACTION, cauchy_stress, failure_mode
-from gpdwarp.kernels.sph import wendland_c2
 from gpdwarp.kernels.stress import bonded_gradient_sum, kept_law_inputs, kept_law_outputs, strain_and_stress
 
 wp.set_module_options({"enable_backward": False})
@@ -414,9 +413,6 @@ def compute_stress_fault(
     damage_previous: wp.array[float],
     cut: int,
     residual_strength: float,
-    nonlocal_onset: int,
-    smoothing_length: float,
-    stress_before: wp.array[wp.mat33],
     stepping: int,
     time: float,
     # outputs
@@ -462,20 +458,7 @@ def compute_stress_fault(
     V = particle_volume[i]
     dissipated = damage_dissipation_in[i]
     if d_code == 0 and particle_breakable[i] != 0:
-        sigma_check = cauchy_stress(F, Sb)
-        if nonlocal_onset != 0:
-            # option nonlocal_onset: the criterion on the kernel-weighted mean of the stress over i's
-            # neighbourhood (Pijaudier-Cabot and Bazant 1987's average, over the support radius), the
-            # neighbours' at the last step
-            w0 = wendland_c2(0.0, smoothing_length)
-            total = float(1.0)
-            for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
-                j = neighbour_indices[k]
-                w = wendland_c2(wp.length(reference_position[i] - reference_position[j]), smoothing_length) / w0
-                sigma_check += w * stress_before[j]
-                total += w
-            sigma_check = sigma_check / total
-        if failure_mode(sigma_check, particle_sigma_c[i], hb_m, hb_s) != 0:
+        if failure_mode(cauchy_stress(F, Sb), particle_sigma_c[i], hb_m, hb_s) != 0:
             mode = int(0)
             n = wp.vec3(0.0)
             if obscure != 0 and obscured[i] <= time:
@@ -579,8 +562,7 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
                 law.release_time, model.particle_reference_position, model.dx,
                 int(law.obscuration_speed > 0.0), law.fault_obscured, int(law.cohesive), mat.fracture_energy,
                 mat.shear_fracture_energy, law.phase_length, law.fault_damage_previous, 2 if law.cut_over_cracks else int(law.discrete_bands),
-                law.residual_strength, int(law.nonlocal_onset), model.smoothing_length, state_in.particle_stress,
-                int(stepping), float(time)],
+                law.residual_strength, int(stepping), float(time)],
         outputs=[*kept_law_outputs(solver, state_out), law.fault_normal, law.fault_slip, law.fault_damage,
                  law.fault_open, law.friction_work, law.fault_last_strain, law.fault_driving, law.fault_threshold,
                  law.fault_peak_shear, solver.particle_dirty, solver.damage_counter],

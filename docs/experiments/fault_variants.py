@@ -3,7 +3,7 @@
 Each case is a set of the fault law's options (gpdwarp/core/laws/fault.py FaultLaw.options:
 release_time [s] or release_crossings (in dx / c_R), plane_angle [deg here], friction,
 obscuration_speed [m/s] or obscuration (in c_0), release (linear, cohesive), mode_rule (tension,
-griffith), cut_over_cracks (0, 1), discrete_bands (0, 1), nonlocal_onset (0, 1), shear_fracture_energy [J/m^2], the rock's G_II) and ucs parameters (speed, omega, dx, seed, ...);
+griffith), cut_over_cracks (0, 1), discrete_bands (0, 1), shear_fracture_energy [J/m^2], the rock's G_II) and ucs parameters (speed, omega, dx, seed, ...);
 the run is ucs under the fault law with them. Printed: the peak, the loss of capacity (time, the share at
 damage >= 0.5, the paper-style pieces of >= 5% and 1% of the mass), the same at the end with the
 separated pieces, the energy the damage and the friction took, the balance, and the wall time.
@@ -25,7 +25,7 @@ from concurrent.futures import ProcessPoolExecutor
 LAW_KEYS = {"release_time", "release_crossings", "plane_angle", "friction", "obscuration_speed", "obscuration",
             "residual_strength", "shear_fracture_energy"}
 LAW_WORDS = {"release", "mode_rule"}
-LAW_FLAGS = {"cut_over_cracks", "discrete_bands", "nonlocal_onset"}
+LAW_FLAGS = {"cut_over_cracks", "discrete_bands"}
 
 
 def parse(case: str) -> tuple[dict, dict]:

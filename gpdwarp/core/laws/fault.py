@@ -49,7 +49,7 @@ class FaultLaw(DamageLaw):
                    "(Fei and Choo; kernels/fault.py)")
     options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
                "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
-               "discrete_bands": False, "nonlocal_onset": False}
+               "discrete_bands": False}
     damage_title = "crack damage"
     damage_continuous = True
     ledger_names = ("friction_dissipation", "band_contact_energy")
@@ -60,8 +60,6 @@ class FaultLaw(DamageLaw):
         n, d = model.particle_count, model.device
         self.cut_over_cracks = bool(self.cut_over_cracks)
         self.discrete_bands = bool(self.discrete_bands)
-        # the criterion on the stress averaged over the neighbourhood (kernels/fault.py compute_stress_fault)
-        self.nonlocal_onset = bool(self.nonlocal_onset)
         # with cut_over_cracks or discrete_bands the force kernel skips the cut pairs, as for a law that
         # releases particles (the interaction factors stay 1: only the solver's cut pairs leave the sums)
         self.releases_particles = self.cut_over_cracks or self.discrete_bands
