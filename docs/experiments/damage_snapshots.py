@@ -16,6 +16,8 @@ largest eigenvalue of its damage tensor).
         --out docs/images/damage-laws/residual-2ms.png
     .venv/bin/python docs/experiments/damage_snapshots.py tensor --times 135,150,165,180,220 \\
         --out docs/images/damage-laws/tensor-2ms.png
+    .venv/bin/python docs/experiments/damage_snapshots.py fault --times 135,145,150,155,163 \\
+        --out docs/images/damage-laws/fault-2ms.png
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ def face_pieces(model, intact: np.ndarray) -> list[float]:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("law", choices=["particle", "pair", "phasefield", "residual", "tensor"])
+    ap.add_argument("law", choices=["particle", "pair", "phasefield", "residual", "tensor", "fault"])
     ap.add_argument("--times", default="170,180,185,190,225", help="times [us], comma-separated")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="ucs parameter")
     ap.add_argument("--out", type=Path, default=None, help="PNG of the slices")
@@ -84,6 +86,11 @@ def main():
             intact = value < 1.0
             q = host["pair_softening"]
             share = f"broken pairs {100 * np.mean(q >= 1.0):.1f}%, facets {100 * np.mean(host['particle_damage'] != 0):.1f}%"
+        elif args.law == "fault":
+            value = host["fault_damage"]
+            intact = value < 0.5  # the paper's reading of its pictures (docs/fracture.md, pieces)
+            share = (f"d >= 0.5 {100 * np.mean(~intact):.1f}%, cracked {100 * np.mean(host['particle_damage'] != 0):.1f}%, "
+                     f"open {100 * np.mean((host['fault_open'] != 0) & (host['particle_damage'] != 0)):.1f}%")
         elif args.law == "tensor":
             value = np.linalg.eigvalsh(host["tensor_damage"].astype(np.float64))[:, -1]
             intact = value < 0.95
@@ -114,7 +121,7 @@ def main():
                 ax[r, c].set_yticks([])
                 ax[r, c].set_title(f"{t * 1e6:.0f} us, {stress / 1e6:.0f} MPa" if r == 0 else f"z layer {z}", fontsize=8)
         label = {"phasefield": "damage d", "pair": "broken fraction of pairs", "particle": "failed",
-                 "residual": "failed (frictional)", "tensor": "largest eigenvalue of D"}[args.law]
+                 "residual": "failed (frictional)", "tensor": "largest eigenvalue of D", "fault": "crack damage d"}[args.law]
         fig.suptitle(f"ucs, {args.law} law: {label} (dark = 1); top row mid-thickness, bottom row next to a face",
                      fontsize=9)
         plt.tight_layout()
