@@ -73,7 +73,7 @@ set at fixed normal traction), and so does d as long as the crack holds less ene
 import warp as wp
 
 from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
-from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.launch import launch_split, launch_sweeps
 from gpdwarp.kernels.material import TENSILE_MODE_FRACTION, cauchy_stress, failure_mode
 from gpdwarp.kernels.stress import bonded_gradient_sum, kept_law_inputs, kept_law_outputs, strain_and_stress
 
@@ -364,17 +364,13 @@ def launch_cohesive_damage(model, solver, state, law, dt):
     the last step's in law.fault_damage_previous (the stress pass books the energy between them)."""
     mat = model.material
     wp.copy(law.fault_damage_previous, law.fault_damage)
-    src, dst = law.fault_damage, law.fault_damage_scratch
-    for _ in range(JACOBI_SWEEPS):
-        launch_split(solve_cohesive_damage, model, solver.threads,
-                     inputs=[model.particle_reference_position, model.neighbour_offsets, model.neighbour_indices,
-                             model.pair_gradient, state.particle_damage, law.fault_driving, law.fault_threshold,
-                             law.fault_damage_previous, src, mat.fracture_energy, mat.shear_fracture_energy,
-                             law.phase_length, float(dt / law.release_time) if law.release_time > 0.0 else 1.0],
-                     outputs=[dst])
-        src, dst = dst, src
-    if src is not law.fault_damage:
-        wp.copy(law.fault_damage, src)
+    launch_sweeps(solve_cohesive_damage, model, solver.threads,
+                  before=[model.particle_reference_position, model.neighbour_offsets, model.neighbour_indices,
+                          model.pair_gradient, state.particle_damage, law.fault_driving, law.fault_threshold,
+                          law.fault_damage_previous],
+                  after=[mat.fracture_energy, mat.shear_fracture_energy, law.phase_length,
+                         float(dt / law.release_time) if law.release_time > 0.0 else 1.0],
+                  solution=law.fault_damage, scratch=law.fault_damage_scratch, sweeps=JACOBI_SWEEPS)
 
 
 @wp.kernel

@@ -47,3 +47,15 @@ def launch_split(kernel, model, threads: int, inputs: list, outputs: list) -> No
     ]
     for f in futures:
         f.result()
+
+
+def launch_sweeps(kernel, model, threads: int, before: list, after: list, solution, scratch, sweeps: int) -> None:
+    """`sweeps` Jacobi sweeps of `kernel` (launch_split), each reading the last iterate, given between the
+    inputs `before` and `after`, and writing the next into its one output, double-buffered through
+    `scratch`; the last iterate is left in `solution` (the phase field's and the fault law's damage)."""
+    src, dst = solution, scratch
+    for _ in range(sweeps):
+        launch_split(kernel, model, threads, inputs=[*before, src, *after], outputs=[dst])
+        src, dst = dst, src
+    if src is not solution:
+        wp.copy(solution, src)

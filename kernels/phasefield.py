@@ -27,7 +27,7 @@ damage dissipation (kernels/stress.py compute_stress_phase_field).
 
 import warp as wp
 
-from gpdwarp.kernels.launch import launch_split
+from gpdwarp.kernels.launch import launch_split, launch_sweeps
 from gpdwarp.kernels.material import cauchy_stress, green_lagrange_strain, onset_mode
 from gpdwarp.kernels.stress import bonded_gradient_sum
 
@@ -95,27 +95,11 @@ def launch_phase_field(model, solver, law):
     """JACOBI_SWEEPS sweeps from law.phase_damage (the last solution, also the floor), the new
     solution left in law.phase_damage; the last one kept in law.phase_damage_previous."""
     wp.copy(law.phase_damage_previous, law.phase_damage)
-    src, dst = law.phase_damage, law.phase_damage_scratch
-    for _ in range(JACOBI_SWEEPS):
-        launch_split(
-            jacobi_phase_field,
-            model,
-            solver.threads,
-            inputs=[
-                model.particle_reference_position,
-                model.neighbour_offsets,
-                model.neighbour_indices,
-                model.pair_gradient,
-                law.phase_driving,
-                law.phase_damage_previous,
-                src,
-                law.phase_length**2,
-            ],
-            outputs=[dst],
-        )
-        src, dst = dst, src
-    if src is not law.phase_damage:
-        wp.copy(law.phase_damage, src)
+    launch_sweeps(jacobi_phase_field, model, solver.threads,
+                  before=[model.particle_reference_position, model.neighbour_offsets, model.neighbour_indices,
+                          model.pair_gradient, law.phase_driving, law.phase_damage_previous],
+                  after=[law.phase_length**2], solution=law.phase_damage, scratch=law.phase_damage_scratch,
+                  sweeps=JACOBI_SWEEPS)
 
 
 # The phase field's stress pass ---------------------------------------------------------------
