@@ -55,6 +55,16 @@ def clamped_inverse_spd(m: wp.mat33d, floor: wp.float64):
     return Q * wp.diag(inv) * wp.transpose(Q)
 
 
+@wp.func
+def across(xi: wp.vec3, xk: wp.vec3, xj: wp.vec3):
+    """The Gabriel test: j lies inside the sphere whose diameter is the pair (i, k), i.e. sees it under an
+    obtuse angle, (X_i - X_j) . (X_k - X_j) < -0.01 |X_i - X_j| |X_k - X_j| (the margin keeps the right
+    angles of the lattice bonded): a crack that j stands for lies across the pair."""
+    a = xi - xj
+    b = xk - xj
+    return wp.dot(a, b) < -0.01 * wp.length(a) * wp.length(b)
+
+
 @wp.kernel
 def compute_correction(
     reference_position: wp.array[wp.vec3],
@@ -102,9 +112,7 @@ def compute_correction(
         for q in range(start, end):
             j = neighbour_indices[q]
             if q != k and particle_interaction[j] <= 0.0:
-                a = xi - reference_position[j]
-                b = xk - reference_position[j]
-                if wp.dot(a, b) < -0.01 * wp.length(a) * wp.length(b):
+                if across(xi, xk, reference_position[j]):
                     pair_broken[k] = wp.uint8(1)
                     break
     # float64: L multiplies O(1) displacement gradients under rotation, see kernels/stress.py

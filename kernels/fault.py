@@ -72,6 +72,7 @@ set at fixed normal traction), and so does d as long as the crack holds less ene
 
 import warp as wp
 
+from gpdwarp.kernels.correction import across
 from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
 from gpdwarp.kernels.launch import launch_split, launch_sweeps
 from gpdwarp.kernels.material import TENSILE_MODE_FRACTION, cauchy_stress, failure_mode
@@ -207,9 +208,7 @@ def cut_pairs_over_cracks(
         for q in range(start, end):
             j = neighbour_indices[q]
             if q != k and fault_damage[j] >= crack_damage:
-                a = xi - reference_position[j]
-                b = xk - reference_position[j]
-                if wp.dot(a, b) < -0.01 * wp.length(a) * wp.length(b):
+                if across(xi, xk, reference_position[j]):
                     pair_broken[k] = wp.uint8(1)
                     break
 
