@@ -6,11 +6,12 @@ second Piola-Kirchhoff stress S), so a crack's normal n, fixed at its onset, tur
 and the law is objective without a spin term (as the tensor law's D, kernels/tensor.py).
 
 **Onset and plane** (`fault_plane`). An intact breakable particle whose stress meets its 3D
-Hoek-Brown criterion gets a crack normal n for good. Mode (`mode_rule`): `tension` (the default, the
-other laws' rule) tensile when the tension s3 < 0 reaches TENSILE_MODE_FRACTION (half) of the particle's
-uniaxial tensile strength, the failure near the criterion's tension cut-off, whatever the compression
-along it (s1 >= s2 >= s3 compression positive); `griffith` tensile in Griffith's (1924) regime of a crack
-under compression, s3 < 0 and s1 + 3 s3 <= 0. In the ucs prism at 120 MPa a first failure has s3 of
+Hoek-Brown criterion gets a crack normal n for good. Mode (`mode_rule`): `griffith` (the default)
+tensile in Griffith's (1924) regime of a crack under compression, s3 < 0 and s1 + 3 s3 <= 0 (s1 >= s2 >=
+s3 compression positive); `tension` (the other laws' rule) tensile when the tension s3 < 0 reaches
+TENSILE_MODE_FRACTION (half) of the particle's uniaxial tensile strength, the failure near the
+criterion's tension cut-off, whatever the compression along it (in the ucs prism it makes axial cracks
+that carry the load: docs/fracture.md). In the ucs prism at 120 MPa a first failure has s3 of
 about -3 MPa, under half of the 6.9 MPa: shear by either rule. Tensile: n along the most tensile
 principal direction; else shear, n in the plane
 of the largest and least principal directions at theta = 90 deg - beta from sigma_1, beta the
