@@ -6,6 +6,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
+# one pytest-xdist worker a core, each on one Warp thread (tests/conftest.py); TEST_WORKERS=0 runs in one process
+TEST_WORKERS ?= auto
+
 .PHONY: run test bench clean
 
 $(STAMP): pyproject.toml
@@ -18,7 +21,7 @@ run: $(STAMP)
 	$(PY) -m gpdwarp run ucs --set speed=2 --set omega=20 --out runs/ucs-$$(date +%Y%m%d-%H%M%S)
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 bench: $(STAMP)
 	$(PY) -m gpdwarp bench

@@ -218,10 +218,11 @@ def test_a_flaw_in_compression_arrests_under_the_fault_law():
     here a released crack inclined at 45 degrees, DamageLaw.open_pore) loaded to half the prism's strength,
     92 MPa of 185: the failures it causes stay near it (Sammis and Ashby: short cracks that arrest), where
     the particle law's cavity runs away (more than 500 failed by 41.5 MPa, tests/test_pair_law.py).
-    Asserted: fewer than 50 failures, all within 5 dx, at 92 MPa."""
+    Asserted: fewer than 50 failures, all within 5 dx, at 92 MPa. At dx 3 mm (the pore scales with dx,
+    tests/test_pair_law.py DEFECT_DX; measured: the flaw alone at 94.1 MPa, as at 2 mm)."""
     from gpdwarp.studies.verification import single_defect
 
-    r = single_defect("fault", 92.0e6)
+    r = single_defect("fault", 92.0e6, dx=3.0e-3)
     stress, failed, distance = r["stress"], r["failed"], r["distance"]
     print(f"fault law at {stress / 1e6:.1f} MPa: {failed.sum()} failed, farthest {distance[failed].max():.1f} dx")
     assert stress >= 92.0e6 and failed.sum() < 50 and distance[failed].max() <= 5.0  # measured: the flaw alone

@@ -129,23 +129,33 @@ def test_closed_crack_carries_compression_and_open_crack_nothing(sign):
         assert abs(f_cut[left, 0].sum()) < 1e-4 * section
 
 
-def test_single_defect_arrests_under_the_pair_law_and_cascades_under_the_particle_law():
-    """The known answer for a pore in compression (Sammis and Ashby 1986): short cracks from its
-    poles that arrest. Loaded to 50% of the homogeneous prism's strength (92 MPa of 185):
+# The single defect at dx 3 mm (20 x 17 x 7 particles): the pore is one particle, so its size scales
+# with dx and the answer (arrest or runaway, in units of dx) does not depend on the scale. Measured
+# at 3 mm: pair law 3 facets within 1.0 dx at 94.0 MPa; particle law 1506 failed by 19.8 MPa, up to
+# 11.4 dx away; at 2 mm 3 facets within 1.0 dx and more than 500 failed by 41.5 MPa, 13.7 dx away.
+# The bounds (5 dx, 500 failures, 60 MPa) keep their margins at both spacings.
+DEFECT_DX = 3.0e-3
 
-    - pair law: the damage stays within 5 dx of the pore (measured: 3 facets within 1.0 dx at
-      92.7 MPa; it stays arrested to 150 MPa, 19 facets within 2.8 dx, docs/experiments/damage_laws.md);
-    - particle law: a traction-free cavity puts 0.52 sigma of hoop tension at its poles (Goodier),
-      above the 6.9 MPa tensile strength from 13 MPa of load: the failure runs away (measured:
-      more than 500 particles failed at 41.5 MPa, up to 13.7 dx away). Asserted: more than 500
-      failed, 5 dx and more away, before 60 MPa, well under the 92 MPa of the pair law's check."""
-    r = single_defect("pair", 92.0e6)
+
+def test_single_defect_arrests_under_the_pair_law():
+    """The known answer for a pore in compression (Sammis and Ashby 1986): short cracks from its
+    poles that arrest. Loaded to 50% of the homogeneous prism's strength (92 MPa of 185), the pair
+    law's damage stays within 5 dx of the pore (it stays arrested to 150 MPa, 19 facets within
+    2.8 dx at dx 2 mm, docs/experiments/damage_laws.md)."""
+    r = single_defect("pair", 92.0e6, dx=DEFECT_DX)
     stress, failed, distance, solver = r["stress"], r["failed"], r["distance"], r["solver"]
     broken = np.count_nonzero(solver.law.pair_softening.numpy()[: solver.model.pair_count] >= 1.0)
     print(f"pair law at {stress / 1e6:.1f} MPa: {failed.sum()} particles with a facet, farthest "
           f"{distance[failed].max():.1f} dx, {broken} listed pair entries broken")
     assert stress >= 92.0e6 and distance[failed].max() <= 5.0
-    r = single_defect("particle", 92.0e6)
+
+
+def test_single_defect_cascades_under_the_particle_law():
+    """The pore of the test above under the particle law: a traction-free cavity puts 0.52 sigma of
+    hoop tension at its poles (Goodier), above the 6.9 MPa tensile strength from 13 MPa of load, and
+    the failure runs away. Asserted: more than 500 failed, 5 dx and more away, before 60 MPa, well
+    under the 92 MPa of the pair law's check."""
+    r = single_defect("particle", 92.0e6, dx=DEFECT_DX)
     stress, failed, distance = r["stress"], r["failed"], r["distance"]
     print(f"particle law at {stress / 1e6:.1f} MPa: {failed.sum()} failed, farthest {distance[failed].max():.1f} dx")
     assert failed.sum() > 500 and stress < 60.0e6 and distance[failed].max() > 5.0

@@ -66,12 +66,15 @@ def test_damage_profile_decays_over_the_length_scale():
 
 def test_notched_bar_breaks_along_one_band():
     """The notched bar of gpdwarp.studies.verification in tension (500 us): the fully damaged particles
-    (d >= 0.95) lie in a band around the notch plane, within 2 dx of it (measured: the four layers
-    that face it), and the bar ends in two pieces of about half the mass (measured 0.45 and 0.45;
+    (d >= 0.95) lie in a band around the notch plane, within 2 dx of it (measured at 2 mm: the four
+    layers that face it), and the bar ends in two pieces of about half the mass (0.45 and 0.45;
     the band's particles are in neither). The energy dissipated is printed beside G_I x ligament,
     not asserted: the whole bar reaches its onset and carries some diffuse damage (measured
-    87 mJ against 10.6 mJ, docs/fracture.md)."""
-    r = notched_bar(damage_law="phasefield")
+    87 mJ against 10.6 mJ, docs/fracture.md). Run at dx 2.5 mm, where it takes 60% of the time:
+    80 particles in the band, pieces 0.458 and 0.438, 94.8 mJ (the pair and fault laws' bars stay at
+    2 mm: at 2.5 mm their cracks leave the notch plane, a notch a quarter of the bar's 8 mm-thick
+    lattice being two particles deep)."""
+    r = notched_bar(damage_law="phasefield", dx=2.5e-3)
     model, solver, state, X = r["model"], r["solver"], r["state"], r["reference_positions"]
     d = solver.law.phase_damage.numpy()
     crack = d >= pf.CRACK_DAMAGE

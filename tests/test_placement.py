@@ -71,7 +71,7 @@ def test_moved_and_turned_elastic_prism_gives_the_same_e_and_nu(elastic_runs):
             assert out[key] == pytest.approx(ref[key], rel=rtol), (name, key)
 
 
-def test_absolute_float32_coordinates_were_the_cause(monkeypatch):
+def test_absolute_float32_coordinates_were_the_cause(elastic_runs, monkeypatch):
     """The test above can fail: with the kernels on absolute float32 coordinates (model origin
     forced to 0), the prism 3 m from the origin loses 2.2% of its E (measured; the rounding of
     coordinates of 3 m, 2.4e-7 m, is the platen penetration at this strain) against < 1e-9 with offsets."""
@@ -86,7 +86,7 @@ def test_absolute_float32_coordinates_were_the_cause(monkeypatch):
     good = _run(UCSElastic(placed))[1]["youngs_modulus_measured"]
     monkeypatch.setattr(ucs_elastic_module, "prism_between_platens", absolute)
     bad = _run(UCSElastic(placed))[1]["youngs_modulus_measured"]
-    ref = _run(UCSElastic({"dx": 0.004}))[1]["youngs_modulus_measured"]
+    ref = elastic_runs["origin"]["youngs_modulus_measured"]  # the same scene at the origin, run once
     assert good == pytest.approx(ref, rel=MOVED_RTOL)
     assert abs(bad / ref - 1.0) > 0.01
 

@@ -157,20 +157,23 @@ def test_pins_on_the_transmitted_bar_take_the_momentum_the_disc_passes_them():
 
 
 def test_nscb_between_bars_splits_into_two_halves_by_one_crack():
-    """`gpdwarp run nscb --set loading=shpb` (the default dx 1 mm, 30 s): the paper's outcome, one
-    crack from the notch tip and two halves. Asserted: the first failure within 2 dx of the notch
-    tip; exactly two fragments, each at least 40% of the disc (measured 45%, 45%: the rest is the
-    crack and a fan under the head) and under 10% of the particles damaged (measured 5.0%; the
-    rigid head damages 39%, docs/nscb.md); every sampled crack speed below c_R (measured 931 m/s
-    at most); the ledger within 2% (measured +0.17 to +1.26%); K_Id from the 1-wave peak positive
-    and the 1-wave peak after the crack's start."""
+    """`gpdwarp run nscb --set loading=shpb`, here at dx 1.5 mm (the default 1 mm takes four times
+    as long and gives the same outcome, docs/nscb.md): the paper's outcome, one crack from the notch
+    tip and two halves. Asserted: the first failure within 2 dx of the notch tip; exactly two
+    fragments, each at least 40% of the disc (measured 44%, 44% at 1.5 mm, 45%, 45% at 1 mm: the rest
+    is the crack and a fan under the head) and under 10% of the particles damaged (measured 7.1%,
+    5.0% at 1 mm; the rigid head damages 39%, docs/nscb.md); every sampled crack speed below c_R
+    (measured 838 m/s at most, 931 at 1 mm); the ledger within 2% (measured +0.25 to +1.72%, +0.17 to
+    +1.26% at 1 mm: the project's bound on every run); K_Id from the 1-wave peak positive and the
+    1-wave peak after the crack's start."""
     from gpdwarp.core.material import Material
     from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.nscb import NSCB
 
-    out = Run(NSCB({"loading": "shpb"}), None, quiet=True).execute()
-    disc = out["particles"] * 1.0e-9  # m^3 at dx = 1 mm
-    assert out["first_damage_distance_from_tip"] <= 2.0e-3
+    dx = 1.5e-3
+    out = Run(NSCB({"loading": "shpb", "dx": dx}), None, quiet=True).execute()
+    disc = out["particles"] * dx**3
+    assert out["first_damage_distance_from_tip"] <= 2.0 * dx
     assert out["fragments"] == 2 and min(out["fragment_volumes"]) >= 0.40 * disc
     assert out["damaged_fraction"] < 0.10
     assert out["peak_crack_speed"] < Material().rayleigh_wave_speed

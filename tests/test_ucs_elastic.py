@@ -1,4 +1,4 @@
-"""ucs-elastic at dx = 2 mm recovers the input E and nu (the paper's specimen and material)."""
+"""ucs-elastic recovers the input E and nu (the paper's specimen and material)."""
 
 import json
 import subprocess
@@ -11,13 +11,18 @@ from gpdwarp.scenarios.ucs_elastic import UCSElastic
 
 
 def test_ucs_elastic_recovers_youngs_modulus_and_poisson_ratio(tmp_path):
-    """Quasi-static compression (1 /s) of 60 x 50 x 20 mm at dx = 2 mm (7500 particles).
+    """Quasi-static compression (1 /s) of 60 x 50 x 20 mm at dx = 4 mm (900 particles).
 
     With mid-height gauges the response is the bulk one; what remains is inertia of the
-    start-up ringing (<0.5% of the stress after the 100 us ramp) and float32 round-off.
-    2% on E and 5% on nu are the issue's bounds; we measure -0.7% and -0.8%.
+    start-up ringing (<0.5% of the stress after the 100 us ramp), float32 round-off and how the
+    lattice fills the prism. 2% on E and 5% on nu are the issue's bounds. Measured (E, nu):
+    -0.39%, -0.60% at 4 mm; -1.57%, -1.85% at 3 mm; +0.93%, +0.77% at 2.5 mm; -0.7%, -0.8% at
+    2 mm (`gpdwarp run ucs-elastic`, the README's verification table): the error does not shrink
+    with dx (it is the lattice's fit to the prism's faces and the gauges' positions), so the
+    coarsest spacing checks the same bound with the same margin as the paper's 2 mm, in a
+    few seconds instead of a minute.
     """
-    run = Run(UCSElastic({"dx": 2.0e-3}), tmp_path / "run", quiet=True)
+    run = Run(UCSElastic({"dx": 4.0e-3}), tmp_path / "run", quiet=True)
     summary = run.execute()
     assert abs(summary["youngs_modulus_error"]) < 0.02, summary["youngs_modulus_measured"]
     assert abs(summary["poisson_ratio_error"]) < 0.05, summary["poisson_ratio_measured"]
