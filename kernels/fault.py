@@ -95,6 +95,10 @@ MODE_RULES = ("tension", "griffith")
 OPEN_TOLERANCE = 1.0e-6
 
 
+# relative margin on Griffith's regime boundary for float32 principal stresses: 100 ulp of the stress scale
+GRIFFITH_BOUNDARY_ROUNDING = wp.constant(1.0e-5)
+
+
 @wp.func
 def fault_plane(i: int, S: wp.mat33, plane_angle: float, tensile_strength: float, mode_rule: int,
                 neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
@@ -110,7 +114,12 @@ def fault_plane(i: int, S: wp.mat33, plane_angle: float, tensile_strength: float
     # compression positive: s1 = -t_min, s3 = -t_max
     tensile = t_max >= TENSILE_MODE_FRACTION * tensile_strength
     if mode_rule == MODE_GRIFFITH:
-        tensile = t_max > 0.0 and -t_min - 3.0 * t_max <= 0.0
+        # The boundary s1 + 3 s3 = 0 is the tensile regime's: on it Griffith's critical crack lies along
+        # sigma_1 (cos 2 psi = (s1 - s3) / (2 (s1 + s3)) = 1), a tensile crack. The Brazilian disc's centre
+        # (s1 = 3 sigma_t, s3 = -sigma_t) sits on it, and the float32 rounding of the principal stresses
+        # (wp.eig3, a few 1e-7 of the stress scale) must not move it off: without this margin 743 of 2000
+        # random orientations of that state cracked in shear, on Coulomb's plane (tests/test_fault_law.py).
+        tensile = t_max > 0.0 and -t_min - 3.0 * t_max <= GRIFFITH_BOUNDARY_ROUNDING * (3.0 * t_max - t_min)
     if tensile:
         return FAULT_TENSILE, oriented_normal(axis_max)
     theta = 0.5 * wp.pi - plane_angle

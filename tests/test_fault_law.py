@@ -209,6 +209,38 @@ def test_the_mode_and_the_plane(rule, expected):
     assert abs(normal[1, 1]) == pytest.approx(1.0, abs=1e-6) and abs(normal[2, 0]) == pytest.approx(1.0, abs=1e-6)
 
 
+def brazilian_centre_planes(ratio: float, count: int = 200):
+    """(mode, normal, tensile direction) of fault_plane (Griffith's rule) at the stress of a Brazilian disc's
+    centre, sigma_t across the loaded diameter and -ratio sigma_t along it (tension positive, plane stress),
+    in `count` random orientations of the disc."""
+    from scipy.spatial.transform import Rotation
+
+    st = MAT.uniaxial_tensile_strength
+    R = Rotation.random(count, random_state=20261223).as_matrix()
+    stresses = np.array([r @ np.diag([st, -ratio * st, 0.0]) @ r.T for r in R], np.float32)
+    mode, normal = wp.zeros(count, dtype=wp.int32), wp.zeros(count, dtype=wp.vec3)
+    wp.launch(fk.evaluate_fault_plane, dim=count,
+              inputs=[wp.array(stresses, dtype=wp.mat33), coulomb_plane_angle(RESIDUAL_FRICTION), st, fk.MODE_GRIFFITH,
+                      wp.zeros(count + 1, dtype=wp.int32), wp.zeros(1, dtype=wp.int32), wp.zeros(count, dtype=wp.int32),
+                      wp.zeros(count, dtype=wp.vec3)],
+              outputs=[mode, normal])
+    return mode.numpy(), normal.numpy().astype(np.float64), R[:, :, 0]
+
+
+def test_the_brazilian_disc_centre_cracks_in_tension_across_the_loaded_diameter():
+    """The ISRM splitting test's centre, s1 = 3 sigma_t, s3 = -sigma_t (compression positive), lies on Griffith's
+    regime boundary s1 + 3 s3 = 0, where his critical crack lies along sigma_1: a tensile crack along the loaded
+    diameter, its normal across it. Asserted in 200 random orientations of the disc: every one tensile, the normal
+    along the tensile direction to 1e-5 (float32 eigenvectors; without the kernel's rounding margin on the
+    boundary, GRIFFITH_BOUNDARY_ROUNDING, 743 of 2000 orientations cracked in shear). A state 0.1% inside
+    the compressive regime (s1 = 3.003 sigma_t) is shear by the rule: the margin is the rounding's only."""
+    mode, normal, across = brazilian_centre_planes(3.0)
+    assert np.all(mode == fk.FAULT_TENSILE)
+    assert np.abs(np.einsum("ij,ij->i", normal, across)).min() > 1.0 - 1.0e-5
+    mode, _, _ = brazilian_centre_planes(3.003)
+    assert np.all(mode == fk.FAULT_SHEAR)
+
+
 def fault_host(solver, state) -> dict:
     return {**state.numpy(), **solver.output_arrays()}
 
