@@ -265,6 +265,118 @@ def fault_stress(Sb: wp.mat33, psi_b: float, g: float, n: wp.vec3, slip: wp.vec3
     return g * Sb + (1.0 - g) * Sc, g * psi_b + (1.0 - g) * psi_c, s, is_open
 
 
+# A second crack (max_cracks = 2, the kinematics of Fei and Choo 2021's double phase field). A particle whose
+# first crack is complete and whose split stress meets its criterion again takes a second crack on another
+# plane (stage 1); one whose two cracks are complete and whose stress meets it a third time becomes a
+# cohesionless granular point (stage 2) that carries only its compressive pressure, K tr(E) I for tr(E) < 0
+# (the scratch patch of the issue: seed 4 of omega 5 then lost its capacity). Each stage is released
+# linearly over release_time from its onset: S = g S_before + (1 - g) S_after, g = 1 - d_stage.
+# The two cracks' stress is the rock's at the strain less both crack jumps, S = C : (E - sym(n1 (x) a1) -
+# sym(n2 (x) a2)): an open crack's jump is free (no traction across it), a closed one's is its slip (stick, or
+# slip capped at mu_r p_N). The jumps are found by block Gauss-Seidel, each crack in turn against the stress of
+# the rock with the other's jump (crack_jump: the one-crack answer of crack_stress, exact for that block); for
+# open cracks this is the minimum of the energy over both jumps, reached geometrically (TWO_CRACK_SWEEPS).
+STAGE_ONE_CRACK = wp.constant(0)
+STAGE_TWO_CRACKS = wp.constant(1)
+STAGE_GRANULAR = wp.constant(2)
+TWO_CRACK_SWEEPS = 12
+# a second crack within this angle of the first is the first (its normal is turned away to it)
+SECOND_CRACK_MIN_COS = 0.866
+
+
+@wp.func
+def jump_stress(n: wp.vec3, a: wp.vec3, lame_lambda: float, shear_modulus: float):
+    """C : sym(n (x) a) [Pa]: the stress a crack jump a (a strain vector on the plane of normal n) takes out."""
+    return (lame_lambda * wp.dot(n, a)) * wp.identity(n=3, dtype=float) + shear_modulus * (wp.outer(n, a)
+                                                                                          + wp.outer(a, n))
+
+
+@wp.func
+def crack_jump(S_other: wp.mat33, n: wp.vec3, slip: wp.vec3, lame_lambda: float, shear_modulus: float,
+               friction: float, cohesion: float, slide: int):
+    """(a, slip_new, open) of one crack of normal n in rock at the stress S_other (the strain less the other
+    cracks' jumps): open (t_n > 0), the free jump a = t_t / mu + t_n / (lambda + 2 mu) n that zeroes the traction
+    (crack_stress's opening); closed, a = the slip, returned onto mu_r p_N + cohesion where slide != 0."""
+    t = S_other * n
+    tn = wp.dot(t, n)
+    tt = t - tn * n
+    if tn > 0.0:
+        return tt / shear_modulus + (tn / (lame_lambda + 2.0 * shear_modulus)) * n, tt / shear_modulus, 1
+    s = slip
+    if slide != 0:
+        tau = tt - shear_modulus * s
+        size = wp.length(tau)
+        cap = friction * (-tn) + cohesion
+        if size > cap:
+            s = s + ((size - cap) / (shear_modulus * size)) * tau
+    return s, s, 0
+
+
+@wp.func
+def two_crack_stress(Sb: wp.mat33, E: wp.mat33, n1: wp.vec3, s1: wp.vec3, n2: wp.vec3, s2: wp.vec3,
+                     lame_lambda: float, shear_modulus: float, friction: float, cohesion: float, slide: int):
+    """(S, psi, s1_new, s2_new, open1, open2) of the rock with two complete cracks at the strain E (intact
+    stress Sb), their slips s1, s2 held (slide = 0) or returned (slide = 1)."""
+    a1 = s1
+    a2 = s2
+    s1n = s1
+    s2n = s2
+    o1 = int(0)
+    o2 = int(0)
+    for sweep in range(TWO_CRACK_SWEEPS):
+        a1, s1n, o1 = crack_jump(Sb - jump_stress(n2, a2, lame_lambda, shear_modulus), n1, s1, lame_lambda,
+                                 shear_modulus, friction, cohesion, slide)
+        a2, s2n, o2 = crack_jump(Sb - jump_stress(n1, a1, lame_lambda, shear_modulus), n2, s2, lame_lambda,
+                                 shear_modulus, friction, cohesion, slide)
+    S = Sb - jump_stress(n1, a1, lame_lambda, shear_modulus) - jump_stress(n2, a2, lame_lambda, shear_modulus)
+    jump = 0.5 * (wp.outer(n1, a1) + wp.outer(a1, n1) + wp.outer(n2, a2) + wp.outer(a2, n2))
+    return S, 0.5 * wp.ddot(S, E - jump), s1n, s2n, o1, o2
+
+
+@wp.func
+def granular_stress(E: wp.mat33, lame_lambda: float, shear_modulus: float):
+    """(S, psi) of a cohesionless granular point: its compressive pressure only, K tr(E) I for tr(E) < 0."""
+    tr = wp.min(wp.trace(E), 0.0)
+    bulk = lame_lambda + 2.0 / 3.0 * shear_modulus
+    return (bulk * tr) * wp.identity(n=3, dtype=float), 0.5 * bulk * tr * tr
+
+
+@wp.func
+def staged_stress(stage: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, g1: float, g_stage: float, n1: wp.vec3,
+                  slip1: wp.vec3, n2: wp.vec3, slip1b: wp.vec3, slip2: wp.vec3, lame_lambda: float,
+                  shear_modulus: float, friction: float, cohesion: float, slide: int):
+    """(S, psi, slip1, slip1b, slip2, open1, open2) of a cracked particle at its stage: one crack (the split g1
+    S_b + (1 - g1) S_c), released onto two cracks (g_stage between the complete first crack alone and both,
+    crack 1 keeping one slip in each: slip1 alone, slip1b beside crack 2) or onto the granular point."""
+    if stage == STAGE_ONE_CRACK:
+        S, psi, s, o = fault_stress(Sb, psi_b, g1, n1, slip1, lame_lambda, shear_modulus, friction, cohesion, slide)
+        return S, psi, s, slip1b, slip2, o, 0
+    S2, psi2, s1b, s2, o1b, o2 = two_crack_stress(Sb, E, n1, slip1b, n2, slip2, lame_lambda, shear_modulus,
+                                                  friction, cohesion, slide)
+    if stage == STAGE_TWO_CRACKS:
+        S1, psi1, s1, o1 = crack_stress(Sb, psi_b, n1, slip1, lame_lambda, shear_modulus, friction, cohesion, slide)
+        return (g_stage * S1 + (1.0 - g_stage) * S2, g_stage * psi1 + (1.0 - g_stage) * psi2, s1, s1b, s2,
+                o1b, o2)
+    Sg, psig = granular_stress(E, lame_lambda, shear_modulus)
+    return (g_stage * S2 + (1.0 - g_stage) * Sg, g_stage * psi2 + (1.0 - g_stage) * psig, slip1, s1b, s2, o1b, o2)
+
+
+@wp.func
+def stage_release(stage: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, g_old: float, g_scheduled: float,
+                  n1: wp.vec3, slip1: wp.vec3, n2: wp.vec3, slip1b: wp.vec3, slip2: wp.vec3, lame_lambda: float,
+                  shear_modulus: float, friction: float, cohesion: float):
+    """The stage's g this step: the scheduled release, min(g_old, g_scheduled), where the state it releases onto
+    holds no more energy than the one it leaves at this strain and these slips, else g_old (held until it
+    would free energy). psi is linear in g between the two, so the release never raises the energy."""
+    S0, psi_leave, a, b, c, o, p = staged_stress(stage, Sb, psi_b, E, 0.0, 1.0, n1, slip1, n2, slip1b, slip2,
+                                                 lame_lambda, shear_modulus, friction, cohesion, 0)
+    S1, psi_onto, a1, b1, c1, o1, p1 = staged_stress(stage, Sb, psi_b, E, 0.0, 0.0, n1, slip1, n2, slip1b, slip2,
+                                                     lame_lambda, shear_modulus, friction, cohesion, 0)
+    if psi_onto > psi_leave:
+        return g_old
+    return wp.min(g_old, g_scheduled)
+
+
 @wp.func
 def release_damage(time: float, onset_time: float, release_time: float):
     """Route (a): d rising linearly from 0 at onset to 1 after release_time [s]."""
@@ -418,6 +530,8 @@ def compute_stress_fault(
     damage_previous: wp.array[float],
     cut: int,
     residual_strength: float,
+    max_cracks: int,
+    last_stage: int,
     stepping: int,
     time: float,
     # outputs
@@ -439,6 +553,13 @@ def compute_stress_fault(
     peak_shear: wp.array[float],
     particle_dirty: wp.array[wp.int32],
     damage_counter: wp.array[wp.int32],
+    fault_stage: wp.array[wp.int32],
+    fault_stage_time: wp.array[float],
+    fault_stage_damage: wp.array[float],
+    fault_normal2: wp.array[wp.vec3],
+    fault_slip1b: wp.array[wp.vec3],
+    fault_slip2: wp.array[wp.vec3],
+    fault_open2: wp.array[wp.int32],
 ):
     """Stress of the fault law (module docstring): intact particles elastic with the Hoek-Brown check on
     their stress; cracked ones the split on their plane, the slip returned and d released at this step's
@@ -511,12 +632,23 @@ def compute_stress_fault(
             M = degradation_factor(threshold[i], G, length)
         g_old = cohesive_degradation(d_old, M)
         slip_old = fault_slip[i]
-        # friction: the slip returned at the old d
+        stage = fault_stage[i]
+        n2 = fault_normal2[i]
+        slip1b_old = fault_slip1b[i]
+        slip2_old = fault_slip2[i]
+        gs_old = float(1.0)
+        gs_new = float(1.0)
+        if stage != STAGE_ONE_CRACK:
+            g_old = 0.0  # the first crack is complete from its second stage on
+            gs_old = 1.0 - fault_stage_damage[i]
+        # friction: the slips returned at the old d
         cohesion = residual_strength * peak_shear[i]
-        S1, psi1, s_held, o1 = fault_stress(Sb, psi_b, g_old, n, slip_old, lame_lambda, shear_modulus, friction,
-                                            cohesion, 0)
-        S2, psi2, s_new, is_open = fault_stress(Sb, psi_b, g_old, n, slip_old, lame_lambda, shear_modulus, friction,
-                                                cohesion, 1)
+        S1, psi1, h1, h1b, h2, o1, p1 = staged_stress(stage, Sb, psi_b, E, g_old, gs_old, n, slip_old, n2,
+                                                      slip1b_old, slip2_old, lame_lambda, shear_modulus, friction,
+                                                      cohesion, 0)
+        S2, psi2, s_new, s1b_new, s2_new, is_open, open2 = staged_stress(
+            stage, Sb, psi_b, E, g_old, gs_old, n, slip_old, n2, slip1b_old, slip2_old, lame_lambda, shear_modulus,
+            friction, cohesion, 1)
         friction_work[i] = friction_work[i] + (psi1 - psi2 - 0.5 * wp.ddot(S1 - S2, E - E_last)) * V
         # damage: the new d at the new slip (route (b): solved before this pass, in fault_damage)
         d_new = d_old
@@ -524,9 +656,18 @@ def compute_stress_fault(
             d_new = fault_damage[i]
         elif stepping != 0:
             d_new = wp.max(d_old, release_damage(time, t_fail, release_time))
-        S3, psi3, s_same, o3 = fault_stress(Sb, psi_b, cohesive_degradation(d_new, M), n, s_new, lame_lambda,
-                                            shear_modulus, friction, cohesion, 0)
-        if cohesive != 0 and stepping != 0:
+        g_new = cohesive_degradation(d_new, M)
+        if stage != STAGE_ONE_CRACK:
+            g_new = 0.0
+            gs_new = gs_old
+            if stepping != 0:
+                gs_new = stage_release(stage, Sb, psi_b, E, gs_old,
+                                       1.0 - release_damage(time, fault_stage_time[i], release_time), n, s_new, n2,
+                                       s1b_new, s2_new, lame_lambda, shear_modulus, friction, cohesion)
+            fault_stage_damage[i] = 1.0 - gs_new
+        S3, psi3, h3, h3b, h4, o3, p3 = staged_stress(stage, Sb, psi_b, E, g_new, gs_new, n, s_new, n2, s1b_new,
+                                                      s2_new, lame_lambda, shear_modulus, friction, cohesion, 0)
+        if cohesive != 0 and stepping != 0 and stage == STAGE_ONE_CRACK:
             # the driving force for the next step's damage: the crack-normal tension (mode I), the slip work
             # beyond friction on the plane (mode II)
             t = Sb * n
@@ -541,6 +682,9 @@ def compute_stress_fault(
                 driving[i] = driving[i] + wp.max(excess, 0.0) * wp.length(dgamma)
         dissipated += (psi2 - psi3 - 0.5 * wp.ddot(S2 - S3, E - E_last)) * V
         fault_slip[i] = s_new
+        fault_slip1b[i] = s1b_new
+        fault_slip2[i] = s2_new
+        fault_open2[i] = open2
         fault_damage[i] = d_new
         if cut == 2 and d_old < CRACK_COMPLETE and d_new >= CRACK_COMPLETE:
             # the crack completes: the neighbours' pairs over it are cut at the next step
@@ -550,6 +694,30 @@ def compute_stress_fault(
         fault_open[i] = is_open
         S = S3
         psi = psi3
+        # the next failure (from the next step on): a complete stage whose stress meets the criterion again
+        if stepping != 0 and max_cracks >= 2 and stage < last_stage:
+            complete = gs_new <= 0.0
+            if stage == STAGE_ONE_CRACK:
+                complete = d_new >= 1.0 or (cohesive != 0 and d_new >= CRACK_COMPLETE)
+            if complete and failure_mode(cauchy_stress(F, S3), particle_sigma_c[i], hb_m, hb_s) != 0:
+                fault_stage[i] = stage + 1
+                fault_stage_time[i] = time
+                fault_stage_damage[i] = 0.0
+                if stage == STAGE_ONE_CRACK:
+                    m2, n_new = fault_plane(i, S3, plane_angle, tensile_ratio * particle_sigma_c[i], mode_rule,
+                                            neighbour_offsets, neighbour_indices, damage_in, fault_normal)
+                    c = wp.dot(n_new, n)
+                    if wp.abs(c) > SECOND_CRACK_MIN_COS:
+                        # the same plane: the second crack is the one across the first
+                        n_new = n_new - c * n
+                        if wp.length(n_new) < 1.0e-3:
+                            n_new = wp.cross(n, wp.vec3(0.0, 0.0, 1.0))
+                            if wp.length(n_new) < 1.0e-3:
+                                n_new = wp.cross(n, wp.vec3(1.0, 0.0, 0.0))
+                        n_new = wp.normalize(n_new)
+                    fault_normal2[i] = n_new
+                    fault_slip1b[i] = s_new
+                    fault_slip2[i] = wp.vec3(0.0)
     damage_dissipation_out[i] = dissipated
     stress[i] = cauchy_stress(F, S)
     pk1_corrected[i] = F * S * L
@@ -567,10 +735,13 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
                 law.release_time, model.particle_reference_position, model.dx,
                 int(law.obscuration_speed > 0.0), law.fault_obscured, int(law.cohesive), mat.fracture_energy,
                 mat.shear_fracture_energy, law.phase_length, law.fault_damage_previous, 2 if law.cut_over_cracks else int(law.discrete_bands),
-                law.residual_strength, int(stepping), float(time)],
+                law.residual_strength, int(law.max_cracks),
+                int(STAGE_GRANULAR) if law.granular else int(STAGE_TWO_CRACKS), int(stepping), float(time)],
         outputs=[*kept_law_outputs(solver, state_out), law.fault_normal, law.fault_slip, law.fault_damage,
                  law.fault_open, law.friction_work, law.fault_last_strain, law.fault_driving, law.fault_threshold,
-                 law.fault_peak_shear, solver.particle_dirty, solver.damage_counter],
+                 law.fault_peak_shear, solver.particle_dirty, solver.damage_counter, law.fault_stage,
+                 law.fault_stage_time, law.fault_stage_damage, law.fault_normal2, law.fault_slip1b, law.fault_slip2,
+                 law.fault_open2],
     )
 
 
@@ -601,6 +772,69 @@ def evaluate_fault_stress(
     energy[i] = psi
     slip_out[i] = s
     open_out[i] = o
+
+
+@wp.kernel
+def evaluate_staged_stress(
+    strain: wp.array[wp.mat33],
+    stage: int,
+    g_stage: wp.array[float],
+    n1: wp.array[wp.vec3],
+    slip1: wp.array[wp.vec3],
+    n2: wp.array[wp.vec3],
+    slip1b: wp.array[wp.vec3],
+    slip2: wp.array[wp.vec3],
+    lame_lambda: float,
+    shear_modulus: float,
+    friction: float,
+    slide: int,
+    # outputs
+    stress: wp.array[wp.mat33],
+    energy: wp.array[float],
+    slip1b_out: wp.array[wp.vec3],
+    slip2_out: wp.array[wp.vec3],
+    open1_out: wp.array[wp.int32],
+    open2_out: wp.array[wp.int32],
+):
+    """staged_stress of a particle past its first crack (stage 1 or 2, the first crack complete) over arrays of
+    states (used by tests): PK2 stress [Pa], energy density [J/m^3], the two-crack slips and openings."""
+    i = wp.tid()
+    E = strain[i]
+    Sb = lame_lambda * wp.trace(E) * wp.identity(n=3, dtype=float) + 2.0 * shear_modulus * E
+    S, psi, s1, s1b, s2, o1, o2 = staged_stress(stage, Sb, 0.5 * wp.ddot(Sb, E), E, 0.0, g_stage[i], n1[i], slip1[i],
+                                                n2[i], slip1b[i], slip2[i], lame_lambda, shear_modulus, friction,
+                                                0.0, slide)
+    stress[i] = S
+    energy[i] = psi
+    slip1b_out[i] = s1b
+    slip2_out[i] = s2
+    open1_out[i] = o1
+    open2_out[i] = o2
+
+
+@wp.kernel
+def evaluate_stage_release(
+    strain: wp.array[wp.mat33],
+    stage: int,
+    g_old: wp.array[float],
+    g_scheduled: float,
+    n1: wp.array[wp.vec3],
+    slip1: wp.array[wp.vec3],
+    n2: wp.array[wp.vec3],
+    slip1b: wp.array[wp.vec3],
+    slip2: wp.array[wp.vec3],
+    lame_lambda: float,
+    shear_modulus: float,
+    friction: float,
+    # outputs
+    g_new: wp.array[float],
+):
+    """stage_release over arrays of states (used by tests)."""
+    i = wp.tid()
+    E = strain[i]
+    Sb = lame_lambda * wp.trace(E) * wp.identity(n=3, dtype=float) + 2.0 * shear_modulus * E
+    g_new[i] = stage_release(stage, Sb, 0.5 * wp.ddot(Sb, E), E, g_old[i], g_scheduled, n1[i], slip1[i], n2[i],
+                             slip1b[i], slip2[i], lame_lambda, shear_modulus, friction, 0.0)
 
 
 @wp.kernel

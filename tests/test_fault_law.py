@@ -263,7 +263,7 @@ def test_a_flaw_in_compression_arrests_under_the_fault_law():
 def test_notched_bar_breaks_along_one_crack_into_two_halves():
     """The notched bar of gpdwarp.studies.verification pulled apart (500 us) under route (b), the cohesive
     release (a crack that spends G_I): one tensile crack from the notch tip through the ligament, the bar
-    in two separated pieces (the pairs across fully cracked, open particles cut). Measured: 148 particles
+    in two separated pieces (the pairs across fully cracked, open particles cut). Measured: 147 particles (148 with one crack per particle over 10 crossings)
     fully cracked, all tensile, all within 1.5 dx of the notch plane x = 30 mm (the three layers that face
     it); pieces of 41.7% and 38.5% of the mass (the clamped end layers, 2 of 30, and the crack's own
     particles belong to none). Asserted: the cracked particles within 2 dx of the plane and tensile, 2
@@ -403,3 +403,120 @@ def test_discrete_bands_cut_the_pairs_between_complete_cracks_and_the_ledger_clo
           f"{100 * s['energy_balance_error_min']:+.2f}..{100 * s['energy_balance_error_max']:+.2f}%")
     assert bands > 0 and last["band_contact_energy"] >= 0.0
     assert abs(s["energy_balance_error_max"]) < 0.06 and abs(s["energy_balance_error_min"]) < 0.06
+
+
+# ---------------------------------------------------------------------------------- the second crack
+
+
+def staged(E, n1, n2, stage=1, g=0.0, s1=None, s1b=None, s2=None, slide=1, friction=RESIDUAL_FRICTION):
+    """The kernel's staged_stress past the first crack over arrays: (S, psi, slip1b, slip2, open1, open2)."""
+    k = len(E)
+    zero = np.zeros((k, 3))
+    arr = lambda a, t: wp.array(np.asarray(a, np.float32), dtype=t)  # noqa: E731
+    out = [wp.zeros(k, dtype=wp.mat33), wp.zeros(k, dtype=float), wp.zeros(k, dtype=wp.vec3), wp.zeros(k, dtype=wp.vec3),
+           wp.zeros(k, dtype=wp.int32), wp.zeros(k, dtype=wp.int32)]
+    wp.launch(fk.evaluate_staged_stress, dim=k,
+              inputs=[arr(E, wp.mat33), stage, arr(np.broadcast_to(g, (k,)), float), arr(n1, wp.vec3),
+                      arr(zero if s1 is None else s1, wp.vec3), arr(n2, wp.vec3), arr(zero if s1b is None else s1b, wp.vec3),
+                      arr(zero if s2 is None else s2, wp.vec3), LAM, MU, friction, slide],
+              outputs=out)
+    return [a.numpy().astype(np.float64) for a in out]
+
+
+def test_two_open_orthogonal_cracks_carry_only_the_stress_along_both_planes(rng):
+    """Cracks across x and y, both opened by a lateral extension: the rock between them is a column along z that
+    carries sigma_zz = E_young eps_zz and nothing else, whatever the shears (the jumps on the two planes take up
+    every strain component with an x or a y in it). To 1e-4 of the stress scale: the jumps' Gauss-Seidel sweeps
+    (TWO_CRACK_SWEEPS) converge geometrically, by a factor of about nu / (1 - nu) = 0.3 a sweep for these planes."""
+    k = 50
+    E = np.zeros((k, 3, 3))
+    E[:, 0, 0] = E[:, 1, 1] = 1.0e-3
+    E[:, 2, 2] = rng.uniform(-2.0e-3, 1.0e-3, k)
+    shear = rng.normal(0.0, 3.0e-4, (k, 3))
+    for (a, b), c in zip(((0, 1), (0, 2), (1, 2)), range(3)):
+        E[:, a, b] = E[:, b, a] = shear[:, c]
+    x, y = np.tile([1.0, 0.0, 0.0], (k, 1)), np.tile([0.0, 1.0, 0.0], (k, 1))
+    S, psi, _, _, o1, o2 = staged(E, x, y)
+    expected = np.zeros((k, 3, 3))
+    expected[:, 2, 2] = MAT.youngs_modulus * E[:, 2, 2]
+    scale = MAT.youngs_modulus * 1.0e-3
+    print("worst departure / scale", np.abs(S - expected).max() / scale)
+    assert np.all(o1 == 1) and np.all(o2 == 1)
+    assert np.abs(S - expected).max() < 1.0e-4 * scale
+    assert psi == pytest.approx(0.5 * MAT.youngs_modulus * E[:, 2, 2] ** 2, rel=1e-3, abs=1e-4 * scale * 1e-3)
+
+
+def test_a_second_crack_in_a_slid_particle_opens_under_lateral_tension():
+    """A shear crack at 29.5 deg to the load (y), its normal in the x-y plane, closed and sliding, under axial
+    compression with the lateral (Poisson) extension of the rock around it, the same along x and z. Sliding
+    takes up the extension along x (the slip has an x component) but not along the crack's strike z: the slid
+    particle is in tension along z (measured +7.7 MPa), which a second crack across z takes: it opens, no
+    traction crosses it, and the first crack stays closed with its shear at mu_r p_N."""
+    beta = coulomb_plane_angle(RESIDUAL_FRICTION)
+    n1 = np.array([[math.cos(beta), math.sin(beta), 0.0]])  # its plane at beta from y
+    z = np.array([[0.0, 0.0, 1.0]])
+    E = np.diag([8.0e-4, -3.0e-3, 8.0e-4])[None]
+    tension = staged(E, n1, z, g=1.0)[0][0, 2, 2]  # g = 1: the first crack alone
+    S, psi, s1b, s2, o1, o2 = staged(E, n1, z)
+    scale = MAT.youngs_modulus * 3.0e-3
+    t1 = S[0] @ n1[0]
+    tn1 = t1 @ n1[0]
+    tau1 = np.linalg.norm(t1 - tn1 * n1[0])
+    print(f"sigma_zz of the slid particle {tension / 1e6:.2f} MPa; open2 {o2[0]}, open1 {o1[0]}, traction across z "
+          f"{np.abs(S[0] @ z[0]).max() / scale:.1e} of the scale, tau1 {tau1 / 1e6:.2f} MPa, mu_r p_N "
+          f"{RESIDUAL_FRICTION * -tn1 / 1e6:.2f} MPa, slip {np.linalg.norm(s1b):.2e}")
+    assert tension > 0.0 and np.linalg.norm(s1b) > 1e-3  # it slid, and the strike direction is in tension
+    assert o2[0] == 1 and o1[0] == 0 and tn1 < 0.0
+    assert np.abs(S[0] @ z[0]).max() < 1.0e-4 * scale
+    assert tau1 == pytest.approx(RESIDUAL_FRICTION * -tn1, rel=1e-3)
+
+
+def test_two_crack_energy_at_fixed_strain_never_rises_as_either_crack_slips_or_releases(rng):
+    """At a fixed strain: the slips' return (slide) never raises the energy of a particle past its first crack,
+    at stage 1 (the first crack alone -> both) or stage 2 (both -> the granular point); and the release, whose
+    energy is linear in g between the state it leaves and the one it goes onto, advances (stage_release) only
+    where the latter holds no more energy, so psi falls over g = 1 -> 0 wherever the kernel releases, and the
+    kernel holds g elsewhere (the slips of the two configurations, taken at random here, can make crack 1 alone
+    hold less). Random strains of 1e-3, random planes and slips; to 1e-6 of the energy scale (float32)."""
+    k = 300
+    A = rng.normal(0.0, 1.0e-3, (k, 3, 3))
+    E = 0.5 * (A + A.transpose(0, 2, 1))
+    n1, n2 = unit(rng.normal(size=(k, 3))), unit(rng.normal(size=(k, 3)))
+    tangent = lambda n: np.cross(n, rng.normal(0.0, 3.0e-4, (k, 3)))  # noqa: E731
+    s1, s1b, s2 = tangent(n1), tangent(n1), tangent(n2)
+    tol = 1e-6 * MAT.youngs_modulus * 1.0e-6
+    arr = lambda a, t: wp.array(np.asarray(a, np.float32), dtype=t)  # noqa: E731
+    for stage in (1, 2):
+        for g in (1.0, 0.5):
+            held = staged(E, n1, n2, stage, g, s1, s1b, s2, slide=0)[1]
+            assert np.all(staged(E, n1, n2, stage, g, s1, s1b, s2, slide=1)[1] <= held + tol), (stage, g)
+        path = np.array([staged(E, n1, n2, stage, g, s1, s1b, s2, slide=0)[1] for g in (1.0, 0.75, 0.5, 0.25, 0.0)])
+        releases = path[-1] <= path[0]
+        assert np.all(np.diff(path[:, releases], axis=0) <= tol)
+        out = wp.zeros(k, dtype=float)
+        wp.launch(fk.evaluate_stage_release, dim=k,
+                  inputs=[arr(E, wp.mat33), stage, arr(np.full(k, 0.8), float), 0.5, arr(n1, wp.vec3), arr(s1, wp.vec3),
+                          arr(n2, wp.vec3), arr(s1b, wp.vec3), arr(s2, wp.vec3), LAM, MU, RESIDUAL_FRICTION],
+                  outputs=[out])
+        g_new = out.numpy()
+        print(f"stage {stage}: releases at {releases.mean():.0%} of the states")
+        assert np.all(g_new[releases] == pytest.approx(0.5)) and np.all(g_new[~releases] == pytest.approx(0.8))
+
+
+def test_a_rotated_twice_cracked_block_gives_the_rotated_stress(rng):
+    """Strain, both normals and all slips turned by a rotation R: the stress is R S R^T (the law is objective in the
+    reference frame), to 1e-5 of the stress scale."""
+    from scipy.spatial.transform import Rotation
+
+    k = 100
+    A = rng.normal(0.0, 1.0e-3, (k, 3, 3))
+    E = 0.5 * (A + A.transpose(0, 2, 1))
+    n1, n2 = unit(rng.normal(size=(k, 3))), unit(rng.normal(size=(k, 3)))
+    s1b, s2 = np.cross(n1, rng.normal(0, 3e-4, (k, 3))), np.cross(n2, rng.normal(0, 3e-4, (k, 3)))
+    R = Rotation.random(k, random_state=7).as_matrix()
+    S = staged(E, n1, n2, 1, 0.3, s1b, s1b, s2)[0]
+    rot = lambda v: np.einsum("kij,kj->ki", R, v)  # noqa: E731
+    Er = np.einsum("kij,kjl,kml->kim", R, E, R)
+    Sr = staged(Er, rot(n1), rot(n2), 1, 0.3, rot(s1b), rot(s1b), rot(s2))[0]
+    scale = MAT.youngs_modulus * 1.0e-3
+    assert np.abs(Sr - np.einsum("kij,kjl,kml->kim", R, S, R)).max() < 1.0e-5 * scale

@@ -1,7 +1,7 @@
 """The fault law on ucs with other options of the law, side by side (the issue "Faults that slide").
 
 Each case is a set of the fault law's options (gpdwarp/core/laws/fault.py FaultLaw.options:
-release_time [s] or release_crossings (in dx / c_R), plane_angle [deg here], friction,
+release_time [s] or release_crossings (in dx / c_R), plane_angle [deg here], friction, max_cracks (1, 2),
 obscuration_speed [m/s] or obscuration (in c_0), release (linear, cohesive), mode_rule (tension,
 griffith), cut_over_cracks (0, 1), discrete_bands (0, 1), shear_fracture_energy [J/m^2], the rock's G_II) and ucs parameters (speed, omega, dx, seed, ...);
 the run is ucs under the fault law with them. Printed: the peak, the loss of capacity (time, the share at
@@ -22,10 +22,12 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
+
 LAW_KEYS = {"release_time", "release_crossings", "plane_angle", "friction", "obscuration_speed", "obscuration",
-            "residual_strength", "shear_fracture_energy"}
+            "residual_strength", "shear_fracture_energy", "max_cracks"}
 LAW_WORDS = {"release", "mode_rule"}
-LAW_FLAGS = {"cut_over_cracks", "discrete_bands"}
+LAW_FLAGS = {"cut_over_cracks", "discrete_bands", "granular"}
 
 
 def parse(case: str) -> tuple[dict, dict]:
@@ -71,6 +73,8 @@ def run_case(case: str, threads: int) -> dict:
         options["obscuration_speed"] = law["obscuration"] * mat.bar_wave_speed
     if "obscuration_speed" in law:
         options["obscuration_speed"] = law["obscuration_speed"]
+    if "max_cracks" in law:
+        options["max_cracks"] = int(law["max_cracks"])
     for key in (LAW_WORDS | LAW_FLAGS) & set(law):
         options[key] = law[key]
 
@@ -87,7 +91,12 @@ def run_case(case: str, threads: int) -> dict:
     run = Run(Variant({"damage_law": "fault", **scene}), None, quiet=True)
     s = run.execute()
     hist = run.history
-    return {"case": case, "s": s, "wall": time.perf_counter() - t0,
+    # the most the prism carries after its loss of capacity (hardening, if above the peak before it)
+    t_loss = s.get("capacity_loss_time")
+    after = [r["compressive_stress"] for r in hist if t_loss is not None and r["time"] > t_loss]
+    stages = np.bincount(run.solver.law.fault_stage.numpy(), minlength=3)
+    return {"case": case, "s": s, "wall": time.perf_counter() - t0, "after_loss": max(after, default=None),
+            "stages": f"{stages[1]} / {stages[2]}",
             "damage": hist[-1]["damage_dissipation"], "friction": hist[-1].get("friction_dissipation", 0.0)}
 
 
@@ -100,10 +109,11 @@ def fmt(r: dict) -> str:
     loss = (f"{s['capacity_loss_time'] * 1e6:.0f} us, {pct(s['cracked_share_at_loss'])}, "
             f"{s['pieces_paper_5pct_at_loss']} ({s['pieces_paper_1pct_at_loss']})"
             if s.get("capacity_loss_time") is not None else "not lost")
-    return (f"| {r['case']} | {s['peak_stress'] / 1e6:.1f} | {loss} | {pct(s['cracked_share_at_end'])}, "
+    after = "-" if r.get("after_loss") is None else f"{r['after_loss'] / 1e6:.1f}"
+    return (f"| {r['case']} | {s['peak_stress'] / 1e6:.1f} | {loss} | {after} | {pct(s['cracked_share_at_end'])}, "
             f"{s['pieces_paper_5pct_at_end']} ({s['pieces_paper_1pct_at_end']}), separated "
             f"{s['pieces_separated_5pct_at_end']} ({s['pieces_separated_1pct_at_end']}) | {r['damage']:.1f} / "
-            f"{r['friction']:.2f} | {100 * s['energy_balance_error_max']:+.2f}% | {r['wall']:.0f} s |")
+            f"{r['friction']:.2f} | {r['stages']} | {100 * s['energy_balance_error_max']:+.2f}% | {r['wall']:.0f} s |")
 
 
 def main(argv=None) -> int:
@@ -112,9 +122,9 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="cases at once (each on 2 // workers threads)")
     args = ap.parse_args(argv)
     threads = max(1, 2 // args.workers)
-    print("| case | peak (MPa) | loss of capacity: time, d >= 0.5, pieces >= 5% (1%) | end: d >= 0.5, pieces, "
-          "separated | damage / friction (J) | balance max | wall |")
-    print("|---|---|---|---|---|---|---|")
+    print("| case | peak (MPa) | loss of capacity: time, d >= 0.5, pieces >= 5% (1%) | most after the loss (MPa) | end: d >= 0.5, pieces, "
+          "separated | damage / friction (J) | second crack / granular (particles) | balance max | wall |")
+    print("|---|---|---|---|---|---|---|---|---|")
     with ProcessPoolExecutor(args.workers) as pool:
         for r in pool.map(run_case, args.cases, [threads] * len(args.cases)):
             print(fmt(r), flush=True)

@@ -43,7 +43,7 @@ def placement_params(native_axis: str | None = None) -> dict[str, Param]:
 def release_time_param() -> Param:
     """A scene's `release_time`: the damage law's option of that name (the particle and fault laws)."""
     return Param(None, "s", "time over which a failure releases its load; none = the law's own (particle: dx / c_R, "
-                 "fault: 10 dx / c_R; docs/fracture.md)", low=0.0, high=1.0e-3, optional=True)
+                 "fault: dx / c_R as well; docs/fracture.md)", low=0.0, high=1.0e-3, optional=True)
 
 
 def fault_law_params() -> dict:

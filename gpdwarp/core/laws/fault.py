@@ -8,6 +8,9 @@ neighbours'); its stress is g(d) S_rock + (1 - g(d)) S_crack, the crack open (no
 the stress along it kept) or closed (the compression across it kept, the shear on it capped at
 mu_r p_N, the slip kept per particle). d rises from 0 to 1 over `release_time` after onset (route (a)
 of the issue "Faults that slide": elastic-brittle as the paper's law, the release taking its time).
+A complete crack whose split stress meets the criterion again takes a second crack on another plane,
+and a third failure makes the particle a granular point carrying its pressure only (`max_cracks`,
+`granular`; kernels/fault.py, "A second crack").
 The friction work is the ledger's own term (`friction_dissipation`). No particle leaves the sums; the
 correction matrices stay the intact ones.
 """
@@ -25,10 +28,12 @@ from gpdwarp.kernels import fault as fault_kernels
 from gpdwarp.kernels.material import RESIDUAL_FRICTION
 
 # the release time tau_c in units of dx / c_R, the time a crack running at the Rayleigh speed takes to
-# cross a particle: over 10 crossings a failure sheds its load gently enough that its neighbours carry it
-# (the prototype of the issue: 1 crossing cascades through 93% of the prism, 10 grows one band from one
-# point; docs/fracture.md has the measured range 3-30)
-RELEASE_CROSSINGS = 10.0
+# cross a particle: the physical floor of a particle's release (the particle law's). A longer release is a
+# rate effect of its own: the stress overshoots the strength by about its rate times the release, so at 40 m/s
+# the peak is 319.7 MPa over 10 crossings and 229.6 over 1 (the paper 189.42). With one crack per particle
+# one crossing cascaded and locked (docs/fracture.md); with the second crack it loses its capacity cleanly.
+# docs/fracture.md "The second crack and the release" has both measured.
+RELEASE_CROSSINGS = 1.0
 # how a crack takes its cohesion: linear over release_time (route (a)) or by the cohesive phase field (route (b))
 RELEASES = ("linear", "cohesive")
 # route (b)'s phase-field length in dx (the phase field law's, gpdwarp/core/laws/phasefield.py)
@@ -45,11 +50,11 @@ def coulomb_plane_angle(friction: float) -> float:
 @register_law
 class FaultLaw(DamageLaw):
     name = "fault"
-    description = ("a crack plane per particle, released over release_time, then a closed frictional fault "
-                   "(Fei and Choo; kernels/fault.py)")
+    description = ("a crack plane per particle, released over release_time, then a closed frictional fault; "
+                   "a second crack on another plane, then a granular point (Fei and Choo; kernels/fault.py)")
     options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
                "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
-               "discrete_bands": False}
+               "discrete_bands": False, "max_cracks": 2, "granular": True}
     damage_title = "crack damage"
     damage_continuous = True
     ledger_names = ("friction_dissipation", "band_contact_energy")
@@ -67,6 +72,14 @@ class FaultLaw(DamageLaw):
             raise ValueError("cut_over_cracks and discrete_bands are two ways to cut the pairs at a crack: "
                              "choose one (cut_over_cracks re-forms the correction, discrete_bands keeps it)")
         self.friction = float(RESIDUAL_FRICTION if self.friction is None else self.friction)
+        # 1: one crack plane per particle for good (the law as first built); 2: a complete crack whose split
+        # stress meets the criterion again takes a second crack, and a third failure makes the particle a
+        # granular point (kernels/fault.py, "A second crack")
+        self.max_cracks = int(self.max_cracks)
+        if self.max_cracks not in (1, 2):
+            raise ValueError(f"max_cracks = {self.max_cracks!r} is not accepted: 1 or 2")
+        # with two cracks: a third failure makes the particle a granular point (True) or is impossible (False)
+        self.granular = bool(self.granular)
         self.plane_angle = float(coulomb_plane_angle(self.friction) if self.plane_angle is None else self.plane_angle)
         if self.release_time is None:
             self.release_time = RELEASE_CROSSINGS * model.dx / model.material.rayleigh_wave_speed
@@ -80,6 +93,15 @@ class FaultLaw(DamageLaw):
         self.fault_open = wp.zeros(n, dtype=wp.int32, device=d)
         self.friction_work = wp.zeros(n, dtype=float, device=d)
         self.fault_last_strain = wp.zeros(n, dtype=wp.mat33, device=d)
+        # the second crack (max_cracks = 2): the stage (0 one crack, 1 two, 2 granular), its onset [s] and its
+        # release (0..1), the second normal, crack 1's slip beside crack 2, crack 2's slip and whether it is open
+        self.fault_stage = wp.zeros(n, dtype=wp.int32, device=d)
+        self.fault_stage_time = wp.zeros(n, dtype=float, device=d)
+        self.fault_stage_damage = wp.zeros(n, dtype=float, device=d)
+        self.fault_normal2 = wp.zeros(n, dtype=wp.vec3, device=d)
+        self.fault_slip1b = wp.zeros(n, dtype=wp.vec3, device=d)
+        self.fault_slip2 = wp.zeros(n, dtype=wp.vec3, device=d)
+        self.fault_open2 = wp.zeros(n, dtype=wp.int32, device=d)
         # the shear on the plane at onset [Pa]: with residual_strength > 0 a closed crack keeps that share of
         # it as a cohesion beside its friction (RFPA's residual strength, Tang 1997)
         self.residual_strength = float(self.residual_strength or 0.0)
@@ -145,7 +167,7 @@ class FaultLaw(DamageLaw):
     def output_arrays(self):
         return {"fault_damage": self.fault_damage.numpy(), "fault_open": self.fault_open.numpy(),
                 "fault_normal": self.fault_normal.numpy(), "fault_slip": self.fault_slip.numpy(),
-                "friction_work": self.friction_work.numpy(),
+                "friction_work": self.friction_work.numpy(), "fault_stage": self.fault_stage.numpy(),
                 **({"band_energy": self.band_energy.numpy()} if self.discrete_bands else {})}
 
     # ---------------------------------------------------------------- hand-made states
