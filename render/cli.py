@@ -49,7 +49,7 @@ def add_commands(subparsers) -> None:
     p.add_argument("--strip", action="store_true", help="make the crack-evolution strip (render/strip.png)")
     p.add_argument("--movie", action="store_true", help="make render/movie.mp4 and render/movie.gif (implies --frames)")
     p.add_argument("--plots", action="store_true", help="make the plots of history.csv")
-    p.add_argument("--strip-frames", type=int, default=5, metavar="N", help="frames in the strip (default 5)")
+    p.add_argument("--strip-frames", type=int, default=5, metavar="N", help="frames in the strip where the run wrote no events.json (default 5); with it the strip shows the run's events")
     p.add_argument("--color", default="stress", choices=("stress", "grey"),
                    help="intact rock coloured by axial stress (default) or translucent grey")
     p.add_argument("--size", default="800x800", metavar="WxH", help="image size in pixels (default 800x800)")
@@ -124,7 +124,8 @@ def run_render(args) -> int:
                 images = F.render_frames(renderer, chosen, views, out)
                 written += [p for v in views for p in images[v]]
             if do_strip:
-                written.append(F.render_strip(renderer, frames, views, out / "strip.png", args.strip_frames))
+                written.append(F.render_strip(renderer, frames, views, out / "strip.png", args.strip_frames,
+                                              events=F.run_events(run_dir)))
         if do_movie:
             written += F.write_movie(images, out, fps=args.fps)
     if do_plots:

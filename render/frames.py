@@ -645,14 +645,54 @@ def render_frames(renderer: FrameRenderer, frames: list[FrameInfo], views, out_d
     return written
 
 
-def render_strip(renderer: FrameRenderer, frames: list[FrameInfo], views, path: Path, n: int = 5) -> Path:
-    """Crack-evolution strip: n evenly spaced frames side by side, one row per view."""
-    chosen = evenly_spaced(frames, n)
+# the run's events (events.json, written by the run: gpdwarp/parts/fracture.py RunEvents) in the strip's order
+EVENT_LABELS = {"first_damage": "first damage", "initiation": "initiation", "peak": "peak",
+                "post_peak_70": "70% of peak", "post_peak_30": "30% of peak"}
+
+
+def run_events(run_dir: Path) -> dict | None:
+    """events.json of a run directory ({name: {time, step, load, frame}}), or None where the run wrote none."""
+    try:
+        return json.loads((Path(run_dir) / "events.json").read_text()).get("events") or None
+    except (OSError, ValueError):
+        return None
+
+
+def event_frames(frames: list[FrameInfo], events: dict) -> list[tuple[FrameInfo, str]]:
+    """(frame, label) of each event in EVENT_LABELS order: the frame the run wrote at it, else the frame
+    nearest its time."""
+    out = []
+    for name, label in EVENT_LABELS.items():
+        e = events.get(name)
+        if not e:
+            continue
+        frame = next((f for f in frames if e.get("frame") and f.path.name == Path(e["frame"]).name), None)
+        if frame is None:
+            frame = min(frames, key=lambda f: abs(f.time - float(e["time"])))
+        out.append((frame, label))
+    return out
+
+
+def strip_choice(frames: list[FrameInfo], n: int, events: dict | None = None) -> list[tuple[FrameInfo, str | None]]:
+    """The strip's frames: at the run's events where it wrote them (events.json), else n evenly spaced."""
+    if events:
+        chosen = event_frames(frames, events)
+        if len(chosen) >= 2:
+            return chosen
+    return [(f, None) for f in evenly_spaced(frames, n)]
+
+
+def render_strip(renderer: FrameRenderer, frames: list[FrameInfo], views, path: Path, n: int = 5,
+                 events: dict | None = None) -> Path:
+    """Crack-evolution strip, one row per view: the frames at the run's events (first damage, initiation,
+    peak, 70% and 30% of the peak after it; `events` from run_events), else n evenly spaced frames."""
+    chosen = strip_choice(frames, n, events)
     rows = []
     for view in views:
         row = []
-        for frame in chosen:
-            row.append(renderer.render(read_frame(frame.path), view, frame.time, cracks=read_cracks(frame)))
+        for frame, label in chosen:
+            row.append(renderer.render(read_frame(frame.path), view, frame.time,
+                                       label=None if label is None else f"{view}: {label}", cracks=read_cracks(frame)))
         rows.append(np.hstack(row))
     strip = _downscale(np.vstack(rows), STRIP_MAX_WIDTH)
     path = Path(path)

@@ -129,6 +129,7 @@ def follow(run_dir: Path, out: Path, *, views, window_size=(800, 800), color="st
     if last:
         written += F.write_movie(images, out, fps=fps)
         with F.make_renderer(run_dir, last, window_size=window_size, color=color) as strip_renderer:
-            written.append(F.render_strip(strip_renderer, last, views, out / "strip.png", strip_frames))
+            written.append(F.render_strip(strip_renderer, last, views, out / "strip.png", strip_frames,
+                                          events=F.run_events(run_dir)))
     written += P.plots_for_run(run_dir, out)
     return written

@@ -36,6 +36,7 @@ LOAD_PATH = math.hypot(0.5 * SPAN, 0.5 * DIAMETER)
 @register
 class NSCB(Scene):
     name = "nscb"
+    event_load_key = "head_force"  # a frame at each of its events (gpdwarp/parts/fracture.py RunEvents)
     description = "notched semi-circular bend (50 mm disc, 5 mm notch) struck at 2.25 m/s: crack tip, crack speed, forces"
     params = {
         "dx": Param(1.0e-3, "m", "particle spacing", low=0.5e-3, high=5.0e-3),

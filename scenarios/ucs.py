@@ -43,6 +43,7 @@ LAW_OPTIONS = ("release_time", "crack_tracking", *FAULT_LAW_OPTIONS)
 @register
 class UCS(Scene):
     name = "ucs"
+    event_load_key = "compressive_stress"  # a frame at each of its events (gpdwarp/parts/fracture.py RunEvents)
     description = "dynamic uniaxial compression of the heterogeneous 60 x 50 x 20 mm prism, with fracture"
     params = {
         "dx": spacing_param(),

@@ -295,15 +295,17 @@ def test_pair_law_renders_draw_damage_and_crack_faces(pair_run, tiny_run, tmp_pa
                "--out", str(out)])
     assert rc == 0, capsys.readouterr().err
     chosen = F.select_frames(frames, 6)
-    assert chosen[-1] is frames[-1] and len(chosen) == 4  # 14 frames: 0, 6, 12 and the last
+    expected = frames[::6] + ([] if (len(frames) - 1) % 6 == 0 else [frames[-1]])
+    assert chosen[-1] is frames[-1] and chosen == expected  # every 6th and the last
     for view in F.VIEWS:
         for frame in chosen:
             assert iio.imread(F.frame_png(out, view, frame)).shape[:2] == (160, 160)
         tensile, shear = _crack_pixels(iio.imread(F.frame_png(out, view, last)))
         assert tensile > 0.02 * 160 * 160 and shear > 0.02 * 160 * 160, view
-    strip = iio.imread(out / "strip.png")
+    strip = iio.imread(out / "strip.png")  # at the run's five events (events.json)
     assert strip.shape[:2] == (3 * 160, 5 * 160)
-    assert min(_crack_pixels(strip[:, 4 * 160:])) > 3 * 0.02 * 160 * 160  # the last column: faces in every view
+    # the last column, the load at 30% of the peak: faces in every view
+    assert min(_crack_pixels(strip[:, 4 * 160:])) > 3 * 0.02 * 160 * 160
 
 
 # ---------------------------------------------------------------------------------- memory

@@ -218,3 +218,60 @@ def summarize_fracture(history: list[dict], probe: FractureProbe, final_host: di
     else:
         out.update(fragment_min_fraction=probe.counter.min_fraction, failure_mode=failure_mode_label(tensile, shear))
     return out
+
+
+# The run's events a user looks for in its pictures, in their order: the first failure, crack initiation
+# (INITIATION_FRACTION), the peak, and the load fallen to 70% and then 30% of the peak after it.
+EVENTS = ("first_damage", "initiation", "peak", "post_peak_70", "post_peak_30")
+EVENT_DROPS = {"post_peak_70": 0.7, "post_peak_30": 0.3}
+# frames come this much more often while the load is within NEAR_PEAK of its running maximum after the
+# first failure, so that one lies near the peak (the peak is known only once the load has fallen)
+NEAR_PEAK = 0.95
+NEAR_PEAK_FRAME_DIVISOR = 8
+
+
+class RunEvents:
+    """The events of a run from its history rows, as they come (`update`), for the frames written at them.
+
+    Each event is the first record at which it holds: first_damage (damaged fraction > 0), initiation
+    (>= INITIATION_FRACTION), post_peak_70 / post_peak_30 (past the running peak, the load below 70% /
+    30% of it); the peak is the record of the largest load before post_peak_70 (dated when that comes,
+    or at the end). `near_peak` says when frames should come more often. Replaying a run's history
+    gives the same events (a resumed run rebuilds them so)."""
+
+    def __init__(self, load_key: str, damage_key: str = "damaged_fraction"):
+        self.load_key, self.damage_key = load_key, damage_key
+        self.events: dict[str, dict] = {}
+        self.peak: dict | None = None
+
+    def update(self, row: dict) -> list[str]:
+        """The events this row starts (in EVENTS order); the peak is among them when post_peak_70 is."""
+        load, damaged = float(row[self.load_key]), float(row.get(self.damage_key, 0.0))
+        new = []
+        if "post_peak_70" not in self.events and (self.peak is None or load > self.peak["load"]):
+            self.peak = {"time": float(row["time"]), "step": int(row["step"]), "load": load}
+        if damaged > 0.0 and "first_damage" not in self.events:
+            new.append("first_damage")
+        if damaged >= INITIATION_FRACTION and "initiation" not in self.events:
+            new.append("initiation")
+        if self.peak is not None and self.peak["load"] > 0.0 and damaged > 0.0:
+            for name, share in EVENT_DROPS.items():
+                if name not in self.events and name not in new and load < share * self.peak["load"]:
+                    if name == "post_peak_70":
+                        new.append("peak")
+                    new.append(name)
+        for name in new:
+            self.events[name] = self.peak if name == "peak" else {"time": float(row["time"]), "step": int(row["step"]),
+                                                                  "load": load}
+        return [n for n in EVENTS if n in new]
+
+    def finish(self) -> list[str]:
+        """At the end of the run: the peak, if the load never fell to 70% of it."""
+        if "peak" in self.events or self.peak is None:
+            return []
+        self.events["peak"] = self.peak
+        return ["peak"]
+
+    def near_peak(self, row: dict) -> bool:
+        return (self.peak is not None and "post_peak_70" not in self.events and "first_damage" in self.events
+                and float(row[self.load_key]) >= NEAR_PEAK * self.peak["load"])

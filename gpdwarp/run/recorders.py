@@ -184,7 +184,7 @@ class FrameRecorder:
         meshio.write(tmp, meshio.Mesh(points, cells, point_data=point_data(model, host, self.law, fragment_id)),
                      binary=True)
         os.replace(tmp, path)
-        self.entries = [e for e in self.entries if e[1] != f"frames/{name}"] + [(float(time), f"frames/{name}")]
+        self.entries = sorted([e for e in self.entries if e[1] != f"frames/{name}"] + [(float(time), f"frames/{name}")])
         cracks = self.law.crack_points(model, host)
         if cracks is not None:
             crack_name = f"cracks_{step:06d}.vtu"

@@ -22,6 +22,7 @@ import warp as wp
 from gpdwarp.core.energy import EnergyLedger, energies
 from gpdwarp.core.params import ParameterError, check_material
 from gpdwarp.core.solver import CFL_FACTOR, GPDSolver
+from gpdwarp.parts.fracture import NEAR_PEAK_FRAME_DIVISOR, RunEvents
 from gpdwarp.run import checkpoint as ckpt
 from gpdwarp.run.guards import Guard, SimulationError, check_resolution, write_diagnostic
 from gpdwarp.run.plugins import load_plugin, loaded_plugins
@@ -119,6 +120,10 @@ class Run:
         self._signal = None
         self._t0 = None
         self._frames = None
+        # the run's events (first failure, initiation, peak, 70% and 30% of the peak after it), each with a
+        # frame, for a scene that names its load (Scene.event_load_key); listed in events.json
+        key = getattr(scene, "event_load_key", None)
+        self.events = RunEvents(key) if key else None
 
     # ------------------------------------------------------------------ resume
 
@@ -193,6 +198,9 @@ class Run:
         self.ledger.load_state_dict(meta["ledger"], ckpt.split(arrays, "ledger"))
         ckpt.restore(self.scene, meta["scene"], arrays)
         self.history = ckpt.array_to_table(meta["history_columns"], arrays["history"])
+        if self.events is not None:  # the events so far, as the rows gave them (their frames are written)
+            for row in self.history:
+                self.events.update(row)
         self._frame_entries = [tuple(e) for e in meta["frames"]]
         self._next_frame = meta["next_frame"]
         self._next_checkpoint = meta["next_checkpoint"]
@@ -307,11 +315,30 @@ class Run:
         self.history.append(row)
         if history_rec is not None:
             history_rec.record(row)
-        if frames is not None and time + 0.5 * self.dt >= self._next_frame:
+        events = self.events.update(row) if self.events is not None else []
+        if frames is not None and (time + 0.5 * self.dt >= self._next_frame or [e for e in events if e != "peak"]):
             frames.write(self.model, host, time, step, self.scene.fragment_ids(self.model, host))
             self._frame_entries = list(frames.entries)
-            self._next_frame += self.frame_interval
+            while self._next_frame <= time + 0.5 * self.dt:
+                self._next_frame += self.frame_interval
+        if frames is not None and self.events is not None:
+            if self.events.near_peak(row):  # frames more often near the peak, so that one lies near it
+                self._next_frame = min(self._next_frame, time + self.frame_interval / NEAR_PEAK_FRAME_DIVISOR)
+            if events:
+                self.write_events()
         self._last_good = (host, time, step)
+
+    def write_events(self) -> None:
+        """events.json: each event's time, step, load and frame (the frame written at it; for the peak, the
+        frame nearest its time), for `gpdwarp render`'s strip."""
+        if self.out is None or self.events is None:
+            return
+        entries = self._frame_entries
+        out = {}
+        for name, e in self.events.events.items():
+            frame = min(entries, key=lambda fe: abs(fe[0] - e["time"]))[1] if entries else None
+            out[name] = {**e, "frame": frame, "frame_time": next((t for t, f in entries if f == frame), None)}
+        write_json_atomic(self.out / "events.json", {"load": self.events.load_key, "events": out})
 
     def config(self) -> dict:
         m = self.model
@@ -435,6 +462,10 @@ class Run:
             host = self.host()
             frames.write(self.model, host, self.state.time, self.state.step, self.scene.fragment_ids(self.model, host))
             self._frame_entries = list(frames.entries)
+            if self.events is not None:
+                self.events.finish()
+                self.write_events()
+                summary["events"] = {k: v["time"] for k, v in self.events.events.items()}
             self.write_checkpoint(host, status="completed", resumable=False)
             write_json_atomic(self.out / "summary.json", summary)
         self.say("normal termination")

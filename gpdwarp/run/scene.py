@@ -98,6 +98,9 @@ class Scene:
     # default time between history rows and between frames [s]; scenes override
     record_interval = 1.0e-6
     frame_interval = 50.0e-6
+    # the history row's load whose events (first failure, initiation, peak, its fall to 70% and 30%) get a
+    # frame each (gpdwarp/parts/fracture.py RunEvents); None: no events
+    event_load_key: str | None = None
 
     def __init__(self, overrides: dict | None = None):
         self.p = resolve(self.params, overrides or {}, self.name)
