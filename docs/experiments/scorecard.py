@@ -9,6 +9,8 @@ other settings given (the law's own defaults otherwise):
 - het/: `gpdwarp study ucs-heterogeneity --seeds 3` (omega 5, 10, 20 at 2 m/s, 3 derived seeds; 1-2 minutes a
   law on 2 cores);
 - nscb/: `gpdwarp run nscb` (2.25 m/s, the rigid head, dx 1 mm; about 30 s);
+- nscb-bars/ (part `bars`): the same between split Hopkinson bars, `--set loading=shpb` (the paper's set-up:
+  its incident bar strikes the disc); reported beside the rule's rigid head, not part of the rule;
 - nscb-slow/: the slow test, `--set speed=0.05 --set ramp_time=100e-6 --set time_cap=1.2e-3 --set dx=1.5e-3`
   (about 7 minutes);
 - rate/: `gpdwarp study ucs-strain-rate` (0.06 ... 40 m/s at omega 20, seed 1; about 40 minutes on 2 cores
@@ -65,6 +67,8 @@ def run(name: str, out: Path, sets: list[str], parts: set[str]) -> None:
         gpdwarp("study", "ucs-heterogeneity", "--seeds", "3", *opts, "--out", str(out / "het"), "--workers", "2")
     if "nscb" in parts:
         gpdwarp("run", "nscb", *opts, "--out", str(out / "nscb"), "--quiet", "--force")
+    if "bars" in parts:
+        gpdwarp("run", "nscb", *opts, "--set", "loading=shpb", "--out", str(out / "nscb-bars"), "--quiet", "--force")
     if "slow" in parts:
         gpdwarp("run", "nscb", *opts, *[x for kv in SLOW for x in ("--set", kv)], "--out", str(out / "nscb-slow"),
                 "--quiet", "--force")
@@ -149,7 +153,7 @@ def rows_of(d: Path) -> tuple[list[dict], dict]:
     else:
         add("nine speeds (rate)", None, text="not run")
     nscb = d / "nscb" / "summary.json"
-    if nscb.is_file():
+    if nscb.is_file() and json.loads(nscb.read_text()).get("status") == "completed":
         s = json.loads(nscb.read_text())
         dx = json.loads((d / "nscb" / "config.json").read_text())["params"]["dx"]
         disc = s["particles"] * dx**3
@@ -166,8 +170,24 @@ def rows_of(d: Path) -> tuple[list[dict], dict]:
         ledger.append(max(abs(s["energy_balance_error_max"]), abs(s["energy_balance_error_min"])))
     else:
         add("NSCB 2.25 m/s", None, text="not run")
+    bars = d / "nscb-bars" / "summary.json"
+    if bars.is_file() and json.loads(bars.read_text()).get("status") == "completed":
+        # the paper's set-up (its incident bar strikes the disc): reported beside the rule's rigid head
+        s = json.loads(bars.read_text())
+        dx = json.loads((d / "nscb-bars" / "config.json").read_text())["params"]["dx"]
+        disc = s["particles"] * dx**3
+        vols = sorted(s.get("fragment_volumes") or [], reverse=True)
+        halves = len(vols) >= 2 and vols[1] >= TWO_HALVES * disc
+        add("NSCB between bars: initiation time (us)", s["crack_initiation_time"] * 1e6, PAPER_NSCB_INITIATION * 1e6,
+            rel(s["crack_initiation_time"], PAPER_NSCB_INITIATION))
+        add("NSCB between bars: peak crack speed (m/s)", s["peak_crack_speed"], PAPER_NSCB_PEAK_SPEED,
+            rel(s["peak_crack_speed"], PAPER_NSCB_PEAK_SPEED))
+        shares = ", ".join(f"{v / disc:.0%}" for v in vols[:3])
+        add("NSCB between bars: two halves", halves, True, text=f"{'yes' if halves else 'no'} (pieces {shares})")
+        add("NSCB between bars: damaged at the end", s["damaged_fraction"], text=f"{s['damaged_fraction']:.0%}")
+        ledger.append(max(abs(s["energy_balance_error_max"]), abs(s["energy_balance_error_min"])))
     slow = d / "nscb-slow" / "summary.json"
-    if slow.is_file():
+    if slow.is_file() and json.loads(slow.read_text()).get("status") == "completed":
         s = json.loads(slow.read_text())
         from gpdwarp.core.material import Material
 
@@ -256,7 +276,7 @@ def main(argv=None) -> int:
     r.add_argument("name")
     r.add_argument("dir")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    r.add_argument("--parts", default="het,nscb,slow")
+    r.add_argument("--parts", default="het,nscb,bars,slow")
     t = sub.add_parser("table")
     t.add_argument("candidates", nargs="+", metavar="NAME=DIR")
     t.add_argument("--bench", default=None)
