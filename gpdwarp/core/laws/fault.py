@@ -204,12 +204,14 @@ class FaultLaw(DamageLaw):
 
     @classmethod
     def frame_fields(cls, model, host):
-        """`crack_normal` (reference frame; zero where intact), `crack_open` (1 open, 0 closed or intact) and
-        `crack_slip` (the slip strain's size on the plane)."""
+        """`crack_normal` (reference frame; zero where intact), `crack_open` (1 open, 0 closed or intact),
+        `crack_slip` (the slip strain's size on the plane) and `crack_stage` (0 one crack or intact, 1 a
+        second crack, 2 a granular point)."""
         cracked = (host["particle_damage"] != 0)[:, None]
         return {"crack_normal": np.where(cracked, host["fault_normal"], 0.0).astype(np.float32),
                 "crack_open": np.where(cracked[:, 0], host["fault_open"], 0).astype(np.int32),
-                "crack_slip": np.linalg.norm(host["fault_slip"], axis=1).astype(np.float32)}
+                "crack_slip": np.linalg.norm(host["fault_slip"], axis=1).astype(np.float32),
+                "crack_stage": host["fault_stage"].astype(np.int32)}
 
     @classmethod
     def pair_state(cls, model, host):
