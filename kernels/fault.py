@@ -89,12 +89,7 @@ CRACK_COMPLETE = 0.95
 # how a failure's mode is chosen (fault_plane)
 MODE_BY_TENSION = wp.constant(0)
 MODE_GRIFFITH = wp.constant(1)
-# Griffith's regimes with his own critical crack in the compressive one (an option, measured in
-# docs/fracture.md): under a lateral tension (s3 < 0) the plane at psi from sigma_1, cos 2 psi =
-# (s1 - s3) / (2 (s1 + s3)), tensile where the normal traction on it is tension, else shear on it;
-# without tension Coulomb's plane as under `griffith`
-MODE_GRIFFITH_PLANE = wp.constant(2)
-MODE_RULES = ("tension", "griffith", "griffith_plane")
+MODE_RULES = ("tension", "griffith")
 # a particle's crack counts as open in the outputs (and separates its pairs) from this opening on:
 # its normal traction t_n against the tensile strength's scale (1e-6 of sigma_t: any tension)
 OPEN_TOLERANCE = 1.0e-6
@@ -125,20 +120,9 @@ def fault_plane(i: int, S: wp.mat33, plane_angle: float, tensile_strength: float
         # (wp.eig3, a few 1e-7 of the stress scale) must not move it off: without this margin 743 of 2000
         # random orientations of that state cracked in shear, on Coulomb's plane (tests/test_fault_law.py).
         tensile = t_max > 0.0 and -t_min - 3.0 * t_max <= GRIFFITH_BOUNDARY_ROUNDING * (3.0 * t_max - t_min)
-    if mode_rule == MODE_GRIFFITH_PLANE:
-        tensile = t_max > 0.0 and -t_min - 3.0 * t_max <= GRIFFITH_BOUNDARY_ROUNDING * (3.0 * t_max - t_min)
     if tensile:
         return FAULT_TENSILE, oriented_normal(axis_max)
     theta = 0.5 * wp.pi - plane_angle
-    griffith_mode = FAULT_SHEAR
-    if mode_rule == MODE_GRIFFITH_PLANE and t_max > 0.0:
-        s1 = -t_min
-        s3 = -t_max
-        c2 = wp.clamp((s1 - s3) / (2.0 * (s1 + s3)), -1.0, 1.0)
-        psi = 0.5 * wp.acos(c2)
-        theta = 0.5 * wp.pi - psi
-        if s1 * wp.sin(psi) * wp.sin(psi) + s3 * wp.cos(psi) * wp.cos(psi) < 0.0:
-            griffith_mode = FAULT_TENSILE  # tension across Griffith's plane: it opens
     a = wp.cos(theta) * axis_min
     b = wp.sin(theta) * axis_max
     n_plus = oriented_normal(a + b)
@@ -148,7 +132,7 @@ def fault_plane(i: int, S: wp.mat33, plane_angle: float, tensile_strength: float
     n = n_minus
     if s_plus > s_minus or (s_plus == s_minus and wp.randi(wp.rand_init(20261219, i)) % 2 == 0):
         n = n_plus
-    return griffith_mode, n
+    return FAULT_SHEAR, n
 
 
 @wp.func
