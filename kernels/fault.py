@@ -76,7 +76,7 @@ import warp as wp
 from gpdwarp.kernels.correction import across
 from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
 from gpdwarp.kernels.launch import launch_split, launch_sweeps
-from gpdwarp.kernels.material import TENSILE_MODE_FRACTION, cauchy_stress, failure_mode
+from gpdwarp.kernels.material import TENSILE_MODE_FRACTION, cauchy_stress, failure_mode, saint_venant_kirchhoff_stress
 from gpdwarp.kernels.stress import bonded_gradient_sum, kept_law_inputs, kept_law_outputs, strain_and_stress
 
 wp.set_module_options({"enable_backward": False})
@@ -800,7 +800,7 @@ def evaluate_staged_stress(
     states (used by tests): PK2 stress [Pa], energy density [J/m^3], the two-crack slips and openings."""
     i = wp.tid()
     E = strain[i]
-    Sb = lame_lambda * wp.trace(E) * wp.identity(n=3, dtype=float) + 2.0 * shear_modulus * E
+    Sb = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
     S, psi, s1, s1b, s2, o1, o2 = staged_stress(stage, Sb, 0.5 * wp.ddot(Sb, E), E, 0.0, g_stage[i], n1[i], slip1[i],
                                                 n2[i], slip1b[i], slip2[i], lame_lambda, shear_modulus, friction,
                                                 0.0, slide)
@@ -832,7 +832,7 @@ def evaluate_stage_release(
     """stage_release over arrays of states (used by tests)."""
     i = wp.tid()
     E = strain[i]
-    Sb = lame_lambda * wp.trace(E) * wp.identity(n=3, dtype=float) + 2.0 * shear_modulus * E
+    Sb = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
     g_new[i] = stage_release(stage, Sb, 0.5 * wp.ddot(Sb, E), E, g_old[i], g_scheduled, n1[i], slip1[i], n2[i],
                              slip1b[i], slip2[i], lame_lambda, shear_modulus, friction, 0.0)
 

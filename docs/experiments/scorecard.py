@@ -152,40 +152,31 @@ def rows_of(d: Path) -> tuple[list[dict], dict]:
         facts["rate_source"] = str(rate)
     else:
         add("nine speeds (rate)", None, text="not run")
-    nscb = d / "nscb" / "summary.json"
-    if nscb.is_file() and json.loads(nscb.read_text()).get("status") == "completed":
-        s = json.loads(nscb.read_text())
-        dx = json.loads((d / "nscb" / "config.json").read_text())["params"]["dx"]
+    def nscb_rows(label: str, folder: Path) -> bool | None:
+        """The NSCB rows of a run directory; whether it split into two halves (None: not run)."""
+        path = folder / "summary.json"
+        if not (path.is_file() and json.loads(path.read_text()).get("status") == "completed"):
+            return None
+        s = json.loads(path.read_text())
+        dx = json.loads((folder / "config.json").read_text())["params"]["dx"]
         disc = s["particles"] * dx**3
         vols = sorted(s.get("fragment_volumes") or [], reverse=True)
         halves = len(vols) >= 2 and vols[1] >= TWO_HALVES * disc
-        facts["halves"] = halves
-        add("NSCB 2.25 m/s: initiation time (us)", s["crack_initiation_time"] * 1e6, PAPER_NSCB_INITIATION * 1e6,
+        add(f"{label}: initiation time (us)", s["crack_initiation_time"] * 1e6, PAPER_NSCB_INITIATION * 1e6,
             rel(s["crack_initiation_time"], PAPER_NSCB_INITIATION))
-        add("NSCB 2.25 m/s: peak crack speed (m/s)", s["peak_crack_speed"], PAPER_NSCB_PEAK_SPEED,
+        add(f"{label}: peak crack speed (m/s)", s["peak_crack_speed"], PAPER_NSCB_PEAK_SPEED,
             rel(s["peak_crack_speed"], PAPER_NSCB_PEAK_SPEED))
         shares = ", ".join(f"{v / disc:.0%}" for v in vols[:3])
-        add("NSCB 2.25 m/s: two halves", halves, True, text=f"{'yes' if halves else 'no'} (pieces {shares})")
-        add("NSCB 2.25 m/s: damaged at the end", s["damaged_fraction"], text=f"{s['damaged_fraction']:.0%}")
+        add(f"{label}: two halves", halves, True, text=f"{'yes' if halves else 'no'} (pieces {shares})")
+        add(f"{label}: damaged at the end", s["damaged_fraction"], text=f"{s['damaged_fraction']:.0%}")
         ledger.append(max(abs(s["energy_balance_error_max"]), abs(s["energy_balance_error_min"])))
-    else:
+        return halves
+
+    facts["halves"] = nscb_rows("NSCB 2.25 m/s", d / "nscb")
+    if facts["halves"] is None:
         add("NSCB 2.25 m/s", None, text="not run")
-    bars = d / "nscb-bars" / "summary.json"
-    if bars.is_file() and json.loads(bars.read_text()).get("status") == "completed":
-        # the paper's set-up (its incident bar strikes the disc): reported beside the rule's rigid head
-        s = json.loads(bars.read_text())
-        dx = json.loads((d / "nscb-bars" / "config.json").read_text())["params"]["dx"]
-        disc = s["particles"] * dx**3
-        vols = sorted(s.get("fragment_volumes") or [], reverse=True)
-        halves = len(vols) >= 2 and vols[1] >= TWO_HALVES * disc
-        add("NSCB between bars: initiation time (us)", s["crack_initiation_time"] * 1e6, PAPER_NSCB_INITIATION * 1e6,
-            rel(s["crack_initiation_time"], PAPER_NSCB_INITIATION))
-        add("NSCB between bars: peak crack speed (m/s)", s["peak_crack_speed"], PAPER_NSCB_PEAK_SPEED,
-            rel(s["peak_crack_speed"], PAPER_NSCB_PEAK_SPEED))
-        shares = ", ".join(f"{v / disc:.0%}" for v in vols[:3])
-        add("NSCB between bars: two halves", halves, True, text=f"{'yes' if halves else 'no'} (pieces {shares})")
-        add("NSCB between bars: damaged at the end", s["damaged_fraction"], text=f"{s['damaged_fraction']:.0%}")
-        ledger.append(max(abs(s["energy_balance_error_max"]), abs(s["energy_balance_error_min"])))
+    # the paper's set-up (its incident bar strikes the disc): reported beside the rule's rigid head
+    nscb_rows("NSCB between bars", d / "nscb-bars")
     slow = d / "nscb-slow" / "summary.json"
     if slow.is_file() and json.loads(slow.read_text()).get("status") == "completed":
         s = json.loads(slow.read_text())
