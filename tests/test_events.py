@@ -66,3 +66,23 @@ def test_a_ucs_run_writes_a_frame_at_each_event_and_the_strip_shows_them(tmp_pat
     chosen = F.strip_choice(F.list_frames(out), 5, F.run_events(out))
     assert [label for _, label in chosen] == list(F.EVENT_LABELS.values())
     assert [f.path.name for f, _ in chosen] == [events[k]["frame"].split("/")[-1] for k in EVENTS]
+
+
+def test_frames_written_at_events_do_not_change_the_run(tmp_path):
+    """A frame counts the fragments for its labels; the history's fragment count (and so when the run
+    stops, on the fragments settling) is refreshed on the probe's own schedule only, so a run that writes
+    frames (at its events and near the peak) records the same rows as one that writes none. Exact: the same
+    kernels on the same states. Before it was so, this case (frames every 1.3 us) stopped at 108.6 us instead
+    of 89.1 us, and make run's case with its event frames at 156.6 us instead of 133.1 us."""
+    from gpdwarp.run.runner import Run
+    from gpdwarp.scenarios.ucs import UCS
+
+    params = {"dx": 0.005, "speed": 4.0}
+    bare = Run(UCS(params), None, quiet=True)
+    a = bare.execute()
+    framed = Run(UCS(params), tmp_path / "run", quiet=True, frame_interval=1.3e-6)
+    b = framed.execute()
+    assert (tmp_path / "run" / "events.json").is_file()
+    for key in ("peak_stress", "fragments", "simulated_time", "damaged_fraction", "energy_balance_error"):
+        assert a[key] == b[key], key
+    assert [r["fragments"] for r in bare.history] == [r["fragments"] for r in framed.history]

@@ -80,6 +80,10 @@ class FractureProbe:
         self.fragment_interval = fragment_interval
         self._next = 0.0
         self.last = {"labels": np.full(model.particle_count, 0, np.int32), "count": 1, "volumes": []}
+        # the count the history rows carry, refreshed only on measure's own schedule: a frame's labels
+        # (fragments() between two refreshes) must not change what the rows say, and so when a run stops
+        # (None in a checkpoint written before it existed: the last count, as then)
+        self.measured_fragments = None
         self._last_key = None
         # pieces counted two ways (`pieces`) when the specimen has lost its capacity and at the end
         self.paper_counter = PaperPieceCounter(model)
@@ -131,9 +135,9 @@ class FractureProbe:
             row["broken_pair_fraction"] = float(np.count_nonzero(self.pair_state(host)[0] >= 1.0)
                                                 / max(self.pair_count, 1))
         if time + 1e-15 >= self._next:
-            self.fragments(host)
+            self.measured_fragments = int(self.fragments(host)["count"])
             self._next = time + self.fragment_interval
-        row["fragments"] = float(self.last["count"])
+        row["fragments"] = float(self.last["count"] if self.measured_fragments is None else self.measured_fragments)
         if load is not None:
             self.peak_load = max(self.peak_load, float(load))
             # past the peak once the specimen fails: the load's ringing before any failure is not a loss
