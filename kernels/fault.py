@@ -342,36 +342,41 @@ def granular_stress(E: wp.mat33, lame_lambda: float, shear_modulus: float):
 
 
 @wp.func
-def staged_stress(stage: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, g1: float, g_stage: float, n1: wp.vec3,
-                  slip1: wp.vec3, n2: wp.vec3, slip1b: wp.vec3, slip2: wp.vec3, lame_lambda: float,
-                  shear_modulus: float, friction: float, cohesion: float, slide: int):
-    """(S, psi, slip1, slip1b, slip2, open1, open2) of a cracked particle at its stage: one crack (the split g1
-    S_b + (1 - g1) S_c), released onto two cracks (g_stage between the complete first crack alone and both,
-    crack 1 keeping one slip in each: slip1 alone, slip1b beside crack 2) or onto the granular point."""
-    if stage == STAGE_ONE_CRACK:
-        S, psi, s, o = fault_stress(Sb, psi_b, g1, n1, slip1, lame_lambda, shear_modulus, friction, cohesion, slide)
-        return S, psi, s, slip1b, slip2, o, 0
+def stage_ends(stage: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, n1: wp.vec3, slip1: wp.vec3, n2: wp.vec3,
+               slip1b: wp.vec3, slip2: wp.vec3, lame_lambda: float, shear_modulus: float, friction: float,
+               cohesion: float, slide: int):
+    """(S_leave, psi_leave, S_onto, psi_onto, slip1, slip1b, slip2, open1, open2) of a particle past its first
+    crack: the state its stage releases from (stage 1: the complete first crack alone, its slip slip1; stage 2:
+    both cracks) and the one it releases onto (stage 1: both cracks, crack 1's slip beside crack 2 slip1b;
+    stage 2: the granular point)."""
     S2, psi2, s1b, s2, o1b, o2 = two_crack_stress(Sb, E, n1, slip1b, n2, slip2, lame_lambda, shear_modulus,
                                                   friction, cohesion, slide)
     if stage == STAGE_TWO_CRACKS:
         S1, psi1, s1, o1 = crack_stress(Sb, psi_b, n1, slip1, lame_lambda, shear_modulus, friction, cohesion, slide)
-        return (g_stage * S1 + (1.0 - g_stage) * S2, g_stage * psi1 + (1.0 - g_stage) * psi2, s1, s1b, s2,
-                o1b, o2)
+        return S1, psi1, S2, psi2, s1, s1b, s2, o1b, o2
     Sg, psig = granular_stress(E, lame_lambda, shear_modulus)
-    return (g_stage * S2 + (1.0 - g_stage) * Sg, g_stage * psi2 + (1.0 - g_stage) * psig, slip1, s1b, s2, o1b, o2)
+    return S2, psi2, Sg, psig, slip1, s1b, s2, o1b, o2
 
 
 @wp.func
-def stage_release(stage: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, g_old: float, g_scheduled: float,
-                  n1: wp.vec3, slip1: wp.vec3, n2: wp.vec3, slip1b: wp.vec3, slip2: wp.vec3, lame_lambda: float,
-                  shear_modulus: float, friction: float, cohesion: float):
+def staged_stress(stage: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, g1: float, g_stage: float, n1: wp.vec3,
+                  slip1: wp.vec3, n2: wp.vec3, slip1b: wp.vec3, slip2: wp.vec3, lame_lambda: float,
+                  shear_modulus: float, friction: float, cohesion: float, slide: int):
+    """(S, psi, slip1, slip1b, slip2, open1, open2) of a cracked particle at its stage: one crack (the split g1
+    S_b + (1 - g1) S_c), else g_stage between the two ends of its stage (stage_ends)."""
+    if stage == STAGE_ONE_CRACK:
+        S, psi, s, o = fault_stress(Sb, psi_b, g1, n1, slip1, lame_lambda, shear_modulus, friction, cohesion, slide)
+        return S, psi, s, slip1b, slip2, o, 0
+    SL, psiL, SO, psiO, s1, s1b, s2, o1, o2 = stage_ends(stage, Sb, psi_b, E, n1, slip1, n2, slip1b, slip2,
+                                                         lame_lambda, shear_modulus, friction, cohesion, slide)
+    return g_stage * SL + (1.0 - g_stage) * SO, g_stage * psiL + (1.0 - g_stage) * psiO, s1, s1b, s2, o1, o2
+
+
+@wp.func
+def stage_release(g_old: float, g_scheduled: float, psi_leave: float, psi_onto: float):
     """The stage's g this step: the scheduled release, min(g_old, g_scheduled), where the state it releases onto
-    holds no more energy than the one it leaves at this strain and these slips, else g_old (held until it
-    would free energy). psi is linear in g between the two, so the release never raises the energy."""
-    S0, psi_leave, a, b, c, o, p = staged_stress(stage, Sb, psi_b, E, 0.0, 1.0, n1, slip1, n2, slip1b, slip2,
-                                                 lame_lambda, shear_modulus, friction, cohesion, 0)
-    S1, psi_onto, a1, b1, c1, o1, p1 = staged_stress(stage, Sb, psi_b, E, 0.0, 0.0, n1, slip1, n2, slip1b, slip2,
-                                                     lame_lambda, shear_modulus, friction, cohesion, 0)
+    holds no more energy than the one it leaves at this strain and these slips (stage_ends), else g_old (held
+    until it would free energy). psi is linear in g between the two, so the release never raises the energy."""
     if psi_onto > psi_leave:
         return g_old
     return wp.min(g_old, g_scheduled)
@@ -657,16 +662,22 @@ def compute_stress_fault(
         elif stepping != 0:
             d_new = wp.max(d_old, release_damage(time, t_fail, release_time))
         g_new = cohesive_degradation(d_new, M)
-        if stage != STAGE_ONE_CRACK:
-            g_new = 0.0
+        S3 = Sb
+        psi3 = psi_b
+        if stage == STAGE_ONE_CRACK:
+            S3, psi3, h3, h3b, h4, o3, p3 = staged_stress(stage, Sb, psi_b, E, g_new, 1.0, n, s_new, n2, s1b_new,
+                                                          s2_new, lame_lambda, shear_modulus, friction, cohesion, 0)
+        else:
+            # the stage's release at the new slips: its two ends once, g between them
+            SL, psiL, SO, psiO, h3, h3b, h4, o3, p3 = stage_ends(stage, Sb, psi_b, E, n, s_new, n2, s1b_new, s2_new,
+                                                                 lame_lambda, shear_modulus, friction, cohesion, 0)
             gs_new = gs_old
             if stepping != 0:
-                gs_new = stage_release(stage, Sb, psi_b, E, gs_old,
-                                       1.0 - release_damage(time, fault_stage_time[i], release_time), n, s_new, n2,
-                                       s1b_new, s2_new, lame_lambda, shear_modulus, friction, cohesion)
+                gs_new = stage_release(gs_old, 1.0 - release_damage(time, fault_stage_time[i], release_time), psiL,
+                                       psiO)
             fault_stage_damage[i] = 1.0 - gs_new
-        S3, psi3, h3, h3b, h4, o3, p3 = staged_stress(stage, Sb, psi_b, E, g_new, gs_new, n, s_new, n2, s1b_new,
-                                                      s2_new, lame_lambda, shear_modulus, friction, cohesion, 0)
+            S3 = gs_new * SL + (1.0 - gs_new) * SO
+            psi3 = gs_new * psiL + (1.0 - gs_new) * psiO
         if cohesive != 0 and stepping != 0 and stage == STAGE_ONE_CRACK:
             # the driving force for the next step's damage: the crack-normal tension (mode I), the slip work
             # beyond friction on the plane (mode II)
@@ -833,8 +844,10 @@ def evaluate_stage_release(
     i = wp.tid()
     E = strain[i]
     Sb = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
-    g_new[i] = stage_release(stage, Sb, 0.5 * wp.ddot(Sb, E), E, g_old[i], g_scheduled, n1[i], slip1[i], n2[i],
-                             slip1b[i], slip2[i], lame_lambda, shear_modulus, friction, 0.0)
+    SL, psiL, SO, psiO, s1, s1b, s2, o1, o2 = stage_ends(stage, Sb, 0.5 * wp.ddot(Sb, E), E, n1[i], slip1[i], n2[i],
+                                                         slip1b[i], slip2[i], lame_lambda, shear_modulus, friction,
+                                                         0.0, 0)
+    g_new[i] = stage_release(g_old[i], g_scheduled, psiL, psiO)
 
 
 @wp.kernel

@@ -49,8 +49,10 @@ def _shares_a_module_run(item) -> bool:
 
 
 def _unit(item) -> str:
-    """The tests that share a module-scoped fixture form one unit: one xdist group, one block in the order."""
-    return item.module.__name__ if _shares_a_module_run(item) else item.nodeid
+    """A test's xdist group (the tests that share a module-scoped fixture are given their module's), else the
+    test alone: one block in the order."""
+    mark = item.get_closest_marker("xdist_group")
+    return (mark.kwargs.get("name") or mark.args[0]) if mark else item.nodeid
 
 
 def _recorded_id(nodeid: str) -> str:
