@@ -560,8 +560,12 @@ class Run:
         self._signal = None
 
         def handler(signum, frame):
-            if self._signal is not None:  # a second signal: stop now
-                raise KeyboardInterrupt
+            if self._signal is not None:
+                if signum == signal.SIGTERM:
+                    # a repeated SIGTERM (a supervisor's or a pool's; seen once under load in the sweep's
+                    # test) asks for what is already coming: the checkpoint after this step
+                    return
+                raise KeyboardInterrupt  # Ctrl-C after a first signal: stop now, without the checkpoint
             self._signal = signum
 
         previous = {}

@@ -13,7 +13,7 @@ initializer): the run then stops at its first step with a checkpoint instead of 
 dying without one. Only the interpreter's own start-up, before the initializer, is unguarded.
 
 SIGINT is not forwarded: Ctrl-C in a terminal reaches the whole process group already, and
-a second signal would make a run stop without its checkpoint (gpdwarp/run/runner.py). The
+a second SIGINT would make a run stop without its checkpoint (a repeated SIGTERM is ignored) (gpdwarp/run/runner.py). The
 parent still cancels the runs not yet started and waits for the running ones to stop.
 """
 
