@@ -539,6 +539,9 @@ def compute_stress_fault(
     last_stage: int,
     stepping: int,
     time: float,
+    release_open: int,
+    energy_before: wp.array[float],
+    reform_in: wp.array[float],
     # outputs
     deformation_gradient: wp.array[wp.mat33],
     stress: wp.array[wp.mat33],
@@ -565,6 +568,8 @@ def compute_stress_fault(
     fault_slip1b: wp.array[wp.vec3],
     fault_slip2: wp.array[wp.vec3],
     fault_open2: wp.array[wp.int32],
+    released: wp.array[wp.int32],
+    reform_out: wp.array[float],
 ):
     """Stress of the fault law (module docstring): intact particles elastic with the Hoek-Brown check on
     their stress; cracked ones the split on their plane, the slip returned and d released at this step's
@@ -588,6 +593,19 @@ def compute_stress_fault(
     last_strain[i] = E
     V = particle_volume[i]
     dissipated = damage_dissipation_in[i]
+    if release_open != 0:
+        reform_out[i] = reform_in[i]
+        if released[i] != 0:
+            # released (option release_open): traction free and out of every sum, as the particle law's
+            damage_out[i] = d_code
+            damage_time_out[i] = t_fail
+            damage_dissipation_out[i] = dissipated
+            stress[i] = wp.mat33(0.0)
+            pk1_corrected[i] = wp.mat33(0.0)
+            strain_energy[i] = 0.0
+            return
+    # the energy at this strain and the last step's crack state: what a re-formed correction is booked against
+    psi_reference = psi_b
     if d_code == 0 and particle_breakable[i] != 0:
         if failure_mode(cauchy_stress(F, Sb), particle_sigma_c[i], hb_m, hb_s) != 0:
             mode = int(0)
@@ -654,6 +672,7 @@ def compute_stress_fault(
         S2, psi2, s_new, s1b_new, s2_new, is_open, open2 = staged_stress(
             stage, Sb, psi_b, E, g_old, gs_old, n, slip_old, n2, slip1b_old, slip2_old, lame_lambda, shear_modulus,
             friction, cohesion, 1)
+        psi_reference = psi1
         friction_work[i] = friction_work[i] + (psi1 - psi2 - 0.5 * wp.ddot(S1 - S2, E - E_last)) * V
         # damage: the new d at the new slip (route (b): solved before this pass, in fault_damage)
         d_new = d_old
@@ -705,6 +724,18 @@ def compute_stress_fault(
         fault_open[i] = is_open
         S = S3
         psi = psi3
+        if release_open != 0 and stepping != 0 and d_code == FAULT_TENSILE and stage == STAGE_ONE_CRACK:
+            if d_new >= 1.0 and is_open != 0:
+                # a complete open tensile crack is a free surface: the particle is released, its stress along
+                # the plane dissipated, and from the next step it leaves every sum (the neighbours' pairs
+                # across it cut and their corrections re-formed, kernels/correction.py)
+                released[i] = 1
+                dissipated += (psi3 - 0.5 * wp.ddot(S3, E - E_last)) * V
+                S = wp.mat33(0.0)
+                psi = 0.0
+                particle_dirty[i] = 1
+                for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+                    particle_dirty[neighbour_indices[k]] = 1
         # the next failure (from the next step on): a complete stage whose stress meets the criterion again
         if stepping != 0 and max_cracks >= 2 and stage < last_stage:
             complete = gs_new <= 0.0
@@ -729,6 +760,9 @@ def compute_stress_fault(
                     fault_normal2[i] = n_new
                     fault_slip1b[i] = s_new
                     fault_slip2[i] = wp.vec3(0.0)
+    if release_open != 0 and stepping != 0 and energy_before[i] >= 0.0:
+        # this step re-formed the correction (a neighbour released): the change at fixed displacement
+        reform_out[i] = reform_out[i] + psi_reference * V - energy_before[i]
     damage_dissipation_out[i] = dissipated
     stress[i] = cauchy_stress(F, S)
     pk1_corrected[i] = F * S * L
@@ -745,15 +779,99 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
                 law.friction, law.plane_angle, mat.tensile_strength_ratio, MODE_RULES.index(law.mode_rule),
                 law.release_time, model.particle_reference_position, model.dx,
                 int(law.obscuration_speed > 0.0), law.fault_obscured, int(law.cohesive), mat.fracture_energy,
-                mat.shear_fracture_energy, law.phase_length, law.fault_damage_previous, 2 if law.cut_over_cracks else int(law.discrete_bands),
+                mat.shear_fracture_energy, law.phase_length, law.fault_damage_previous,
+                2 if law.cut_over_cracks else int(law.discrete_bands or law.release_open),
                 law.residual_strength, int(law.max_cracks),
-                int(STAGE_GRANULAR) if law.granular else int(STAGE_TWO_CRACKS), int(stepping), float(time)],
+                int(STAGE_GRANULAR) if law.granular else int(STAGE_TWO_CRACKS), int(stepping), float(time),
+                int(law.release_open), law.energy_before_reform, state_in.particle_reform_energy],
         outputs=[*kept_law_outputs(solver, state_out), law.fault_normal, law.fault_slip, law.fault_damage,
                  law.fault_open, law.friction_work, law.fault_last_strain, law.fault_driving, law.fault_threshold,
                  law.fault_peak_shear, solver.particle_dirty, solver.damage_counter, law.fault_stage,
                  law.fault_stage_time, law.fault_stage_damage, law.fault_normal2, law.fault_slip1b, law.fault_slip2,
-                 law.fault_open2],
+                 law.fault_open2, law.fault_released, state_out.particle_reform_energy],
     )
+
+
+@wp.kernel
+def energy_before_reform(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    particle_dirty: wp.array[wp.int32],
+    damage: wp.array[wp.int32],
+    released: wp.array[wp.int32],
+    fault_damage: wp.array[float],
+    fault_normal: wp.array[wp.vec3],
+    fault_slip: wp.array[wp.vec3],
+    fault_stage: wp.array[wp.int32],
+    fault_stage_damage: wp.array[float],
+    fault_normal2: wp.array[wp.vec3],
+    fault_slip1b: wp.array[wp.vec3],
+    fault_slip2: wp.array[wp.vec3],
+    peak_shear: wp.array[float],
+    lame_lambda: float,
+    shear_modulus: float,
+    friction: float,
+    residual_strength: float,
+    # outputs
+    energy: wp.array[float],
+):
+    """Option release_open: V psi of each particle whose correction is about to be re-formed, with the last
+    step's pairs, interaction factors, correction and crack state at this step's displacement (the stress pass's
+    psi before its slip return and release); -1 elsewhere. compute_stress_fault books the difference to the
+    re-formed value as re-forming energy (as kernels/damage.py does for the particle law)."""
+    i = wp.tid() + particle_offset
+    energy[i] = -1.0
+    if particle_dirty[i] == 0 or released[i] != 0 or interaction[i] <= 0.0:
+        return
+    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
+                            interaction, 1)
+    E, Sb = strain_and_stress(h * particle_correction[i], lame_lambda, shear_modulus)
+    psi = 0.5 * wp.ddot(Sb, E)
+    if damage[i] != 0:
+        stage = fault_stage[i]
+        g1 = 1.0 - fault_damage[i]
+        gs = float(1.0)
+        if stage != STAGE_ONE_CRACK:
+            g1 = 0.0
+            gs = 1.0 - fault_stage_damage[i]
+        S1, psi1, h1, h1b, h2, o1, p1 = staged_stress(stage, Sb, psi, E, g1, gs, fault_normal[i], fault_slip[i],
+                                                      fault_normal2[i], fault_slip1b[i], fault_slip2[i], lame_lambda,
+                                                      shear_modulus, friction, residual_strength * peak_shear[i], 0)
+        psi = psi1
+    energy[i] = psi * particle_volume[i]
+
+
+@wp.kernel
+def apply_releases(released: wp.array[wp.int32], interaction: wp.array[float]):
+    """Option release_open: the released particles' interaction factor 0 (out of every sum), the others' 1."""
+    i = wp.tid()
+    interaction[i] = wp.where(released[i] != 0, 0.0, 1.0)
+
+
+def launch_releases(model, solver, law, state_in, state_out):
+    """Option release_open, at a step's start: the energy of the particles about to be re-formed, then the
+    releases of the last step into the interaction factors (kernels/correction.py re-forms after)."""
+    launch_split(
+        energy_before_reform,
+        model,
+        solver.threads,
+        inputs=[model.neighbour_offsets, model.neighbour_indices, model.pair_gradient, solver.pair_broken,
+                model.particle_volume, solver.particle_correction, state_out.particle_displacement,
+                solver.particle_interaction, solver.particle_dirty, state_in.particle_damage, law.fault_released,
+                law.fault_damage, law.fault_normal, law.fault_slip, law.fault_stage, law.fault_stage_damage,
+                law.fault_normal2, law.fault_slip1b, law.fault_slip2, law.fault_peak_shear,
+                model.material.lame_lambda, model.material.shear_modulus, law.friction, law.residual_strength],
+        outputs=[law.energy_before_reform],
+    )
+    wp.launch(apply_releases, dim=model.particle_count, inputs=[law.fault_released],
+              outputs=[solver.particle_interaction], device=model.device)
 
 
 @wp.kernel

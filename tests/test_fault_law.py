@@ -520,3 +520,57 @@ def test_a_rotated_twice_cracked_block_gives_the_rotated_stress(rng):
     Sr = staged(Er, rot(n1), rot(n2), 1, 0.3, rot(s1b), rot(s1b), rot(s2))[0]
     scale = MAT.youngs_modulus * 1.0e-3
     assert np.abs(Sr - np.einsum("kij,kjl,kml->kim", R, S, R)).max() < 1.0e-5 * scale
+
+
+# ------------------------------------------------------------------------------ release_open
+
+
+def pulled_apart_layer(release_open: bool):
+    """A 12 x 6 x 6 mm block at dx 1 mm whose particles at x = 5.5 mm are a complete tensile crack (normal
+    x), the halves on either side pulled apart rigidly by 0.3 dx each (the layer with the right half): one
+    step, in which the layer's crack is open, then the forces at the same displacement from the restored
+    caches (the path of a restart). Returns the intact particles' largest |stress| and beside the layer."""
+    from helpers import block, set_displacement
+
+    dx = 1.0e-3
+    model, solver = block((0.012, 0.006, 0.006), dx, "cpu", damage=True, damage_law="fault",
+                          release_open=release_open)
+    X = model.reference_positions_host.astype(np.float64)
+    layer = np.flatnonzero(np.abs(X[:, 0] - 0.0055) < 0.25 * dx)
+    u = np.zeros_like(X)
+    u[:, 0] = np.where(X[:, 0] > 0.0055 - 0.25 * dx, 0.3 * dx, -0.3 * dx)
+    states = [model.state(), model.state()]
+    solver.law.set_cracks(states[0], layer, (1.0, 0.0, 0.0), 1.0)
+    code = states[0].particle_damage.numpy().copy()
+    code[layer] = int(fk.FAULT_TENSILE)
+    states[0].particle_damage.assign(code)
+    solver.reset_caches(states[0])
+    set_displacement(states[0], u)
+    solver.step(states[0], states[1], solver.stable_time_step())
+    state = states[1]
+    set_displacement(state, u)
+    solver.reset_caches(state)
+    solver.update_forces(state)
+    sigma = np.abs(state.particle_stress.numpy().astype(np.float64)).max(axis=(1, 2))
+    intact = np.ones(model.particle_count, bool)
+    intact[layer] = False
+    beside = intact & (np.abs(X[:, 0] - 0.0055) < 2.5 * dx)
+    return sigma[intact].max(), sigma[beside].max(), sigma[layer].max()
+
+
+def test_a_released_open_crack_is_a_free_surface_its_neighbours_do_not_read():
+    """Option release_open: a complete open tensile crack is released as the particle law releases a
+    particle (out of every sum, the pairs across it cut, its neighbours' corrections re-formed). Two halves
+    pulled apart rigidly across such a layer are then stress free: each half's displacement is linear
+    (a translation), which the corrected gradient reproduces exactly (the patch test), so what is left is
+    float32 round-off, bounded here by 1e-6 E (the rigid-motion floor of tests/test_elastic_kernels.py).
+    Without the release the particles beside the layer read the opening (0.6 dx) through their pairs to it
+    and over it as a strain of order 0.6 / 4 (the kernel's reach): far above the tensile strength, which is
+    why, in the NSCB, the crack band of the law without the release widens to 38% of the disc (docs/fracture.md)."""
+    E = MAT.youngs_modulus
+    free, beside_free, layer_free = pulled_apart_layer(True)
+    kept, beside_kept, layer_kept = pulled_apart_layer(False)
+    print(f"largest |stress| of the intact particles: released {free / 1e6:.3g} MPa, kept {kept / 1e6:.3g} MPa "
+          f"(beside the layer {beside_kept / 1e6:.3g} MPa); the layer's {layer_free:.3g} / {layer_kept / 1e6:.3g} MPa")
+    assert free < 1.0e-6 * E and layer_free == 0.0
+    assert beside_kept > 10.0 * MAT.uniaxial_tensile_strength

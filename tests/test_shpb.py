@@ -156,24 +156,41 @@ def test_pins_on_the_transmitted_bar_take_the_momentum_the_disc_passes_them():
     assert bar.impedance * -travel == pytest.approx(impulse, rel=1.0e-4)
 
 
-def test_nscb_between_bars_splits_into_two_halves_by_one_crack():
+@pytest.mark.parametrize("law, options", [("particle", {}), ("fault", {"release_open": True})],
+                         ids=["particle", "fault-release-open"])
+def test_nscb_between_bars_splits_into_two_halves_by_one_crack(law, options):
     """`gpdwarp run nscb --set loading=shpb`, here at dx 1.5 mm (the default 1 mm takes four times
     as long and gives the same outcome, docs/nscb.md): the paper's outcome, one crack from the notch
-    tip and two halves. Asserted: the first failure within 2 dx of the notch tip; exactly two
-    fragments, each at least 40% of the disc (measured 44%, 44% at 1.5 mm, 45%, 45% at 1 mm: the rest
-    is the crack and a fan under the head) and under 10% of the particles damaged (measured 7.1%,
-    5.0% at 1 mm; the rigid head damages 39%, docs/nscb.md); every sampled crack speed below c_R
-    (measured 838 m/s at most, 931 at 1 mm); the ledger within 2% (measured +0.25 to +1.72%, +0.17 to
-    +1.26% at 1 mm: the project's bound on every run); K_Id from the 1-wave peak positive and the
-    1-wave peak after the crack's start."""
+    tip and two halves, under the particle law and under the fault law with release_open (without it the
+    fault law's crack band widens to 38% of the disc, docs/fracture.md). Asserted: the first failure within
+    2 dx of the notch tip, and the failures of the first 2 us within 3 dx of it all tensile (a mode I
+    crack: the notch tip is in tension, sigma_3 < 0 with sigma_1 small, Griffith's tensile regime); exactly two
+    fragments, each at least 40% of the disc (measured, particle: 44%, 44% at 1.5 mm, 45%, 45% at 1 mm;
+    fault: 46.3%, 46.3% at 1.5 mm, 47.7%, 47.7% at 1 mm; the rest is the crack and a fan under the head) and
+    under 10% of the particles damaged (measured, particle 7.1%, 5.0% at 1 mm; fault 8.4%, 4.9% at 1 mm;
+    the rigid head damages 39%, docs/nscb.md); every sampled crack speed below c_R (measured 838 m/s at
+    most, 931 at 1 mm); the ledger within 2% (measured, particle +0.25 to +1.72%, +0.17 to +1.26% at
+    1 mm; fault -1.78 to +0.59%, +0.12 to +0.44% at 1 mm: the project's bound on every run; 12 of 12 first
+    failures tensile under either law); K_Id from the 1-wave peak positive and
+    the 1-wave peak after the crack's start."""
     from gpdwarp.core.material import Material
     from gpdwarp.run.runner import Run
     from gpdwarp.scenarios.nscb import NSCB
 
     dx = 1.5e-3
-    out = Run(NSCB({"loading": "shpb", "dx": dx}), None, quiet=True).execute()
+    run = Run(NSCB({"loading": "shpb", "dx": dx, "damage_law": law, **options}), None, quiet=True)
+    out = run.execute()
+    host = run.host()
     disc = out["particles"] * dx**3
+    t0 = out["first_damage_time"]
+    code, when = host["particle_damage"], host["particle_damage_time"]
+    # distance from the notch front in the disc's plane (the tracker's, gpdwarp/parts/crack.py)
+    first = (code != 0) & (when <= t0 + 2.0e-6) & (run.scene.crack.distance <= 3.0 * dx)
+    print(f"{law}: first failures {first.sum()}, tensile {np.count_nonzero(code[first] == 1)}; pieces "
+          f"{np.round(np.sort(out['fragment_volumes'])[::-1] / disc, 3).tolist()}, damaged {out['damaged_fraction']:.3f}, "
+          f"ledger {100 * out['energy_balance_error_min']:+.2f}..{100 * out['energy_balance_error_max']:+.2f}%")
     assert out["first_damage_distance_from_tip"] <= 2.0 * dx
+    assert first.any() and np.all(code[first] == 1)
     assert out["fragments"] == 2 and min(out["fragment_volumes"]) >= 0.40 * disc
     assert out["damaged_fraction"] < 0.10
     assert out["peak_crack_speed"] < Material().rayleigh_wave_speed

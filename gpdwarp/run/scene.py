@@ -47,18 +47,20 @@ def release_time_param() -> Param:
 
 
 def fault_law_params() -> dict:
-    """A scene's parameters that are options of the fault law (gpdwarp/core/laws/fault.py): `release` and
-    `discrete_bands`."""
+    """A scene's parameters that are options of the fault law (gpdwarp/core/laws/fault.py): `release`,
+    `discrete_bands` and `release_open`."""
     return {
         "release": Param(None, "", "fault law: how a crack takes its cohesion, linear over release_time or "
                          "cohesive (Wu's phase field, G_I / G_II); none = linear (docs/fracture.md)", kind=str,
                          choices=("linear", "cohesive"), optional=True),
         "discrete_bands": Param(False, "", "fault law: pairs between two complete cracks become frictional "
                                 "contacts (docs/fracture.md)", kind=bool),
+        "release_open": Param(False, "", "fault law: a complete open tensile crack is released as the particle "
+                              "law releases a particle, out of every sum (docs/fracture.md)", kind=bool),
     }
 
 
-FAULT_LAW_OPTIONS = ("release", "discrete_bands")
+FAULT_LAW_OPTIONS = ("release", "discrete_bands", "release_open")
 
 
 def check_law_options(p: dict, names) -> dict:

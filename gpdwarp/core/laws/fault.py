@@ -54,7 +54,7 @@ class FaultLaw(DamageLaw):
                    "a second crack on another plane, then a granular point (Fei and Choo; kernels/fault.py)")
     options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
                "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
-               "discrete_bands": False, "max_cracks": 2, "granular": True}
+               "discrete_bands": False, "max_cracks": 2, "granular": True, "release_open": False}
     damage_title = "crack damage"
     damage_continuous = True
     ledger_names = ("friction_dissipation", "band_contact_energy")
@@ -67,7 +67,15 @@ class FaultLaw(DamageLaw):
         self.discrete_bands = bool(self.discrete_bands)
         # with cut_over_cracks or discrete_bands the force kernel skips the cut pairs, as for a law that
         # releases particles (the interaction factors stay 1: only the solver's cut pairs leave the sums)
-        self.releases_particles = self.cut_over_cracks or self.discrete_bands
+        # release_open: a complete open tensile crack is released as the particle law releases a particle
+        # (traction free, out of every sum, its neighbours' pairs across it cut and corrections re-formed)
+        self.release_open = bool(self.release_open)
+        self.releases_particles = self.cut_over_cracks or self.discrete_bands or self.release_open
+        if self.release_open and (self.cut_over_cracks or self.discrete_bands):
+            raise ValueError("release_open is not accepted with cut_over_cracks or discrete_bands: "
+                             "release_open cuts the pairs across a released crack itself")
+        if self.release_open and self.release != "linear":
+            raise ValueError(f"release_open is not accepted with release = {self.release!r}: only with linear")
         if self.cut_over_cracks and self.discrete_bands:
             raise ValueError("cut_over_cracks and discrete_bands are two ways to cut the pairs at a crack: "
                              "choose one (cut_over_cracks re-forms the correction, discrete_bands keeps it)")
@@ -132,9 +140,17 @@ class FaultLaw(DamageLaw):
         self.band_spring = wp.zeros(pairs, dtype=wp.vec3, device=d)
         self.band_rest = wp.zeros(pairs, dtype=float, device=d)
         self.band_energy = wp.zeros(n if self.discrete_bands else 1, dtype=float, device=d)
+        # release_open: released (1) or not, and V psi of the particles about to be re-formed (-1: none)
+        k = n if self.release_open else 1
+        self.fault_released = wp.zeros(k, dtype=wp.int32, device=d)
+        self.energy_before_reform = wp.full(k, -1.0, dtype=float, device=d)
 
     def step(self, solver, state_in, state_out, time, dt):
         solver.ensure_correction()
+        if self.release_open:
+            # the releases of the last step: their neighbours' energy before, then the factors and corrections
+            fault_kernels.launch_releases(solver.model, solver, self, state_in, state_out)
+            correction_kernels.launch_correction(solver.model, solver)
         if self.cut_over_cracks:
             # the pairs over the cracks completed last step
             fault_kernels.launch_cut_pairs_over_cracks(solver.model, solver, self)
@@ -154,12 +170,18 @@ class FaultLaw(DamageLaw):
             fault_kernels.launch_band_contact(solver.model, solver, self, state, dt)
 
     def reset(self, solver, state):
+        if self.release_open:
+            # the interaction factors from the released particles (the correction re-cuts the pairs across them)
+            wp.launch(fault_kernels.apply_releases, dim=solver.model.particle_count, inputs=[self.fault_released],
+                      outputs=[solver.particle_interaction], device=solver.model.device)
         # the solver has cleared its cut pairs: the band pairs from the cracks (their springs are the law's)
         if self.discrete_bands:
             fault_kernels.launch_cut_band_pairs(solver.model, solver, self, state, state, restoring=True)
 
     def stress(self, solver, before, state):
         solver.ensure_correction()
+        if self.release_open:
+            self.energy_before_reform.fill_(-1.0)
         if self.cohesive:
             wp.copy(self.fault_damage_previous, self.fault_damage)
         fault_kernels.launch_stress_fault(solver.model, solver, self, before, state, state.time, stepping=False)
@@ -216,12 +238,16 @@ class FaultLaw(DamageLaw):
     @classmethod
     def pair_state(cls, model, host):
         """A pair is cut where both ends are fully cracked (d >= CRACK_DAMAGE), or one is and its crack is
-        open; else softened by its more damaged end, whose mode it takes."""
+        open, or the solver cut it; else softened by its more damaged end, whose mode it takes."""
         owner, neighbour = pair_ends(model)
         d = host["fault_damage"]
         full_open = (d >= CRACK_DAMAGE) & (host["fault_open"] != 0)
         damage = host["particle_damage"]
         cut = ((d[owner] >= CRACK_DAMAGE) & (d[neighbour] >= CRACK_DAMAGE)) | full_open[owner] | full_open[neighbour]
+        solver_cut = host.get("pair_broken")
+        if solver_cut is not None:
+            # the pairs the solver cut for good (cut_over_cracks, discrete_bands, the pairs across a released crack)
+            cut = cut | (solver_cut[: model.pair_count] != 0)
         q = np.where(cut, 1.0, np.minimum(np.maximum(d[owner], d[neighbour]), 0.99))
         mode = np.where(d[owner] >= d[neighbour], damage[owner], damage[neighbour])
         return q, mode
