@@ -27,7 +27,7 @@ import numpy as np
 LAW_KEYS = {"release_time", "release_crossings", "plane_angle", "friction", "obscuration_speed", "obscuration",
             "residual_strength", "shear_fracture_energy", "max_cracks"}
 LAW_WORDS = {"release", "mode_rule"}
-LAW_FLAGS = {"cut_over_cracks", "discrete_bands", "granular"}
+LAW_FLAGS = {"cut_over_cracks", "discrete_bands", "granular", "release_open"}
 
 
 def parse(case: str) -> tuple[dict, dict]:

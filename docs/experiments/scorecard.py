@@ -8,10 +8,10 @@ cases for each candidate law, one table, each row's error against the paper, eac
 other settings given (the law's own defaults otherwise):
 - het/: `gpdwarp study ucs-heterogeneity --seeds 3` (omega 5, 10, 20 at 2 m/s, 3 derived seeds; 1-2 minutes a
   law on 2 cores);
-- nscb/: `gpdwarp run nscb` (2.25 m/s, the rigid head, dx 1 mm; about 30 s);
+- nscb/: `gpdwarp run nscb --set loading=platen` (2.25 m/s, the rigid head, dx 1 mm; about 30 s);
 - nscb-bars/ (part `bars`): the same between split Hopkinson bars, `--set loading=shpb` (the paper's set-up:
-  its incident bar strikes the disc); reported beside the rule's rigid head, not part of the rule;
-- nscb-slow/: the slow test, `--set speed=0.05 --set ramp_time=100e-6 --set time_cap=1.2e-3 --set dx=1.5e-3`
+  its incident bar strikes the disc); the rule's NSCB row since its amendment (the rigid head's before);
+- nscb-slow/: the slow test on the rigid head, `--set loading=platen --set speed=0.05 --set ramp_time=100e-6 --set time_cap=1.2e-3 --set dx=1.5e-3`
   (about 7 minutes);
 - rate/: `gpdwarp study ucs-strain-rate` (0.06 ... 40 m/s at omega 20, seed 1; about 40 minutes on 2 cores
   under the fault law, the 0.06 m/s run alone 22 000 steps). Left out of the default parts for that reason;
@@ -21,7 +21,8 @@ other settings given (the law's own defaults otherwise):
 `gpdwarp bench --size 60k --json FILE` for the step's cost (the ratio of each law's step to the particle law's).
 The figure of a law is the median |relative error| over its numeric rows that were run; the rule (written
 before the runs): the lower median wins, provided the NSCB at 2.25 m/s splits into two halves and the
-ledger stays within 2% on every run.
+ledger stays within 2% on every run. The NSCB row was first the rigid head's, and is amended to the bars'
+(the paper's set-up: docs/fracture.md, "The scorecard"); the table gives the eligible laws by both.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ PAPER_NSCB_INITIATION = 45.0e-6  # a fracture zone starts at the notch tip at ab
 PAPER_NSCB_PEAK_SPEED = 750.0  # m/s, at 60 us
 TWO_HALVES = 0.40  # each of two pieces at least this share of the disc
 LEDGER_BOUND = 0.02
-SLOW = ("speed=0.05", "ramp_time=100e-6", "time_cap=1.2e-3", "dx=1.5e-3")
+SLOW = ("loading=platen", "speed=0.05", "ramp_time=100e-6", "time_cap=1.2e-3", "dx=1.5e-3")
 BENCH_KEY = {"particle": None, "pair": "pair_law_over_particle_law_step",
              "phasefield": "phasefield_law_over_particle_law_step", "residual": "residual_law_over_particle_law_step",
              "tensor": "tensor_law_over_particle_law_step", "fault": "fault_law_over_particle_law_step"}
@@ -66,7 +67,7 @@ def run(name: str, out: Path, sets: list[str], parts: set[str]) -> None:
     if "het" in parts:
         gpdwarp("study", "ucs-heterogeneity", "--seeds", "3", *opts, "--out", str(out / "het"), "--workers", "2")
     if "nscb" in parts:
-        gpdwarp("run", "nscb", *opts, "--out", str(out / "nscb"), "--quiet", "--force")
+        gpdwarp("run", "nscb", *opts, "--set", "loading=platen", "--out", str(out / "nscb"), "--quiet", "--force")
     if "bars" in parts:
         gpdwarp("run", "nscb", *opts, "--set", "loading=shpb", "--out", str(out / "nscb-bars"), "--quiet", "--force")
     if "slow" in parts:
@@ -175,8 +176,8 @@ def rows_of(d: Path) -> tuple[list[dict], dict]:
     facts["halves"] = nscb_rows("NSCB 2.25 m/s", d / "nscb")
     if facts["halves"] is None:
         add("NSCB 2.25 m/s", None, text="not run")
-    # the paper's set-up (its incident bar strikes the disc): reported beside the rule's rigid head
-    nscb_rows("NSCB between bars", d / "nscb-bars")
+    # the paper's set-up (its incident bar strikes the disc): the rule's NSCB row since its amendment
+    facts["halves_bars"] = nscb_rows("NSCB between bars", d / "nscb-bars")
     slow = d / "nscb-slow" / "summary.json"
     if slow.is_file() and json.loads(slow.read_text()).get("status") == "completed":
         s = json.loads(slow.read_text())
@@ -245,18 +246,23 @@ def table(cands: list[tuple[str, Path]], bench: Path | None) -> str:
         errs = [abs(r["error"]) for r in results[n][0] if r["error"] is not None]
         med = float(np.median(errs)) if errs else None
         facts = results[n][1]
-        ok = facts.get("halves") is True and facts.get("ledger") is not None and facts["ledger"] <= LEDGER_BOUND
+        ledger_ok = facts.get("ledger") is not None and facts["ledger"] <= LEDGER_BOUND
         medians.append(f"{med:.1%} over {len(errs)} rows" if med is not None else "-")
-        verdict.append((med if med is not None else np.inf, ok, n))
+        verdict.append((med if med is not None else np.inf, ledger_ok and facts.get("halves") is True,
+                        ledger_ok and facts.get("halves_bars") is True, n))
     lines.append("| **median \\|error\\|** | | " + " | ".join(medians) + " |")
-    eligible = sorted(v for v in verdict if v[1])
     lines.append("")
     for n in names:
         if missing[n]:
             lines.append(f"Not run for {n}: {'; '.join(missing[n])}.")
-    lines.append("Eligible (two halves in the NSCB at 2.25 m/s, ledger within 2%): "
-                 + (", ".join(v[2] for v in eligible) or "none")
-                 + (f". By the rule the default is **{eligible[0][2]}**." if eligible else "."))
+    # the rule as first written named the rigid head; amended to the paper's set-up, the bars (docs/fracture.md)
+    head = sorted((v[0], v[3]) for v in verdict if v[1])
+    bars = sorted((v[0], v[3]) for v in verdict if v[2])
+    lines.append("Eligible by the rule as first written (two halves in the NSCB at 2.25 m/s on the rigid head, "
+                 "ledger within 2%): " + (", ".join(v[1] for v in head) or "none") + ".")
+    lines.append("Eligible by the amended rule (two halves between bars, the paper's set-up, ledger within 2%): "
+                 + (", ".join(v[1] for v in bars) or "none")
+                 + (f". By the rule the default is **{bars[0][1]}**." if bars else "."))
     return "\n".join(lines)
 
 
