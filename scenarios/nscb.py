@@ -1,8 +1,12 @@
 """nscb: notched semi-circular bend under impact (paper section 5; PHYSICS.md s.5, docs/nscb.md).
 
-Disc of 50 mm diameter, a 5 mm straight notch from the middle of its flat edge, two rigid pins
-33.3 mm apart under the flat edge, a rigid flat bar end (or a pin: head_radius) striking the
-curved edge opposite the notch at 2.25 m/s after a linear speed ramp over ramp_time. Table 1
+Disc of 50 mm diameter, a 5 mm straight notch from the middle of its flat edge, two pins 33.3 mm
+apart under the flat edge. Loaded as in the paper between split Hopkinson bars (loading = shpb, the
+default since 2026-12-23): a striker at 2.25 m/s sends a shaped pulse down the incident bar, whose flat
+end strikes the curved edge opposite the notch, the pins on the transmitted bar's end; or (loading =
+platen) by a rigid flat bar end (or a pin: head_radius) at 2.25 m/s after a linear speed ramp over
+ramp_time, on fixed pins, which crushes the disc under the head within 35 us under every law
+(docs/fracture.md, "Open cracks released"). Table 1
 material, Weibull strength. The paper gives no thickness: 20 mm is 0.4 D (ISRM practice
 0.4-0.5 D) and the paper's UCS prism thickness. Runs until the specimen has split (fragments
 >= 2, gpdwarp.parts.fragments) plus settle_time, or time_cap.
@@ -44,16 +48,17 @@ class NSCB(Scene):
         "notch_width": Param(None, "m", "notch width; none = max(1 mm, dx)", low=0.0, low_open=True, high=0.01, optional=True),
         "speed": Param(2.25, "m/s", "loading-head speed (loading = shpb: the striker's)", low=0.0, high=100.0,
                        low_open=True),
-        "loading": Param("platen", "", "platen: a rigid head at `speed` on fixed pins; shpb: split Hopkinson bars, the "
-                         "head the incident bar's end, the pins on the transmitted bar's (docs/nscb.md)", kind=str,
-                         choices=("platen", "shpb")),
+        "loading": Param("shpb", "", "shpb (the paper's set-up): split Hopkinson bars, the head the incident bar's "
+                         "end, the pins on the transmitted bar's; platen: a rigid head at `speed` on fixed pins, "
+                         "which crushes the disc under the head (docs/nscb.md)", kind=str,
+                         choices=("shpb", "platen")),
         "striker_length": Param(None, "m", "shpb: striker length; none = a pulse whose plateau lasts to time_cap",
                                 low=0.01, high=10.0, optional=True),
         "pulse_rise": Param(None, "s", "shpb: rise of the shaped incident pulse; none = 4 transits of the head-to-pin "
                             "path before 30% of it (gpdwarp/parts/shpb.py)", low=0.0, high=1.0e-2, optional=True),
         "bar_diameter": Param(DEFAULT_INCIDENT_BAR.diameter, "m", "shpb: diameter of the steel bars and striker",
                               low=0.005, high=0.5),
-        "ramp_time": Param(20.0e-6, "s", "head speed ramp from rest (docs/nscb.md: shorter ramps shatter the disc)", low=0.0, high=1e-3),
+        "ramp_time": Param(20.0e-6, "s", "platen: head speed ramp from rest (docs/nscb.md: shorter ramps shatter the disc)", low=0.0, high=1e-3),
         "omega": Param(20.0, "-", "Weibull shape (homogeneity index); none = homogeneous", low=0.0, low_open=True, high=1e3, optional=True),
         "seed": Param(1, "", "seed of the Weibull draw", kind=int, low=0, high=2**63 - 1),
         "strength_scaling": Param(None, "", "Weibull scale per particle: none (the paper's) or volume "

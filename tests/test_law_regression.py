@@ -36,7 +36,7 @@ CASES = {
     "ucs-phasefield": ("ucs", {**TINY, "damage_law": "phasefield"}),
     "ucs-residual": ("ucs", {**TINY, "damage_law": "residual"}),
     "ucs-tensor": ("ucs", {**TINY, "damage_law": "tensor"}),
-    "nscb-particle": ("nscb", {"dx": 2.5e-3, "time_cap": 120.0e-6}),
+    "nscb-particle": ("nscb", {"dx": 2.5e-3, "time_cap": 120.0e-6, "damage_law": "particle", "loading": "platen"}),
 }
 # checkpoints written before the change: the run of the case, stopped at its last periodic checkpoint
 CHECKPOINT_CASES = ("ucs-pair", "ucs-tensor", "ucs-particle")

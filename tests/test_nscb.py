@@ -1,10 +1,12 @@
 """Notched semi-circular bend: specimen shapes, rigid-cylinder contact, crack tracking and the nscb scene.
 
-The end-to-end runs use dx = 2.5 mm (1232 particles, ~1 s each): the notch is two cells deep
+The end-to-end runs use dx = 2.5 mm (1232 particles, 1-2 s each): the notch is two cells deep
 and one wide, the ligament eight cells long. What they must show is the paper's qualitative
 picture (PHYSICS.md s.5): the crack starts at the notch tip, runs along the ligament towards
 the loading point no faster than the Rayleigh wave, and the disc splits in two halves. Three
-Weibull seeds, since a single heterogeneous specimen is one draw.
+Weibull seeds, since a single heterogeneous specimen is one draw, in two set-ups: the scene's
+defaults (between split Hopkinson bars, the fault law) and the rigid head under the particle law
+(the scene's defaults before 2026-12-23).
 """
 
 import math
@@ -152,20 +154,24 @@ def test_crack_tracker_follows_the_connected_damage_only():
 # ----------------------------------------------------------------------------- the scene, end to end
 
 
+SETUPS = {"defaults": {}, "rigid head, particle law": {"loading": "platen", "damage_law": "particle"}}
+
+
 @pytest.fixture(scope="module")
 def runs():
+    """(set-up, run, summary) for each set-up and seed."""
     out = []
-    for seed in SEEDS:
-        run = Run(NSCB({"dx": DX, "seed": seed}), None, quiet=True)
-        summary = run.execute()
-        out.append((run, summary))
+    for setup, params in SETUPS.items():
+        for seed in SEEDS:
+            run = Run(NSCB({"dx": DX, "seed": seed, **params}), None, quiet=True)
+            out.append((setup, run, run.execute()))
     return out
 
 
 def test_crack_initiates_at_the_notch_tip(runs):
     """The first particles to fail lie within two spacings of the notch tip: the cells next to the
     tip corner are at 0.5-1.1 dx, the next ring within 2 dx; the pins and the head are >= 14 mm away."""
-    for run, s in runs:
+    for setup, run, s in runs:
         assert s["first_damage_distance_from_tip"] <= 2.0 * DX + 1e-9
         assert s["crack_initiation_time"] == pytest.approx(s["first_damage_time"])
 
@@ -175,7 +181,7 @@ def test_crack_speed_stays_below_the_rayleigh_speed(runs):
     release over dx / c_R lets damage hop at most one particle per dx / c_R. The sampled speed is
     resolved to dx / W = 500 m/s here, and the largest seen is ~1400 m/s, so no tolerance is added."""
     c_r = Material().rayleigh_wave_speed
-    for run, s in runs:
+    for setup, run, s in runs:
         speeds = np.array([r["crack_speed"] for r in run.history])
         assert speeds.max() < c_r
         assert s["peak_crack_speed"] > 0.0  # the crack did run
@@ -184,7 +190,7 @@ def test_crack_speed_stays_below_the_rayleigh_speed(runs):
 def test_crack_runs_along_the_ligament_to_the_loading_point(runs):
     """The crack tip stays on the ligament (|x| <= 2 dx: one cell either side of the notch column
     and the next) until it is within 2 dx of the loaded edge, and it gets there."""
-    for run, s in runs:
+    for setup, run, s in runs:
         assert s["crack_crossing_time"] is not None and s["crack_crossing_time"] > s["crack_initiation_time"]
         on_way = [r for r in run.history if 0.0 < r["crack_tip_position"] < s["ligament_length"] - 2.0 * DX]
         assert on_way and max(abs(r["crack_tip_x"]) for r in on_way) <= 2.0 * DX + 1e-9
@@ -193,7 +199,7 @@ def test_crack_runs_along_the_ligament_to_the_loading_point(runs):
 def test_disc_splits_in_two_halves(runs):
     """Exactly two fragments at the end, one on each side of the notch plane, each at least 10% of
     the disc: halves, not debris (fragments count components of >= 1%)."""
-    for run, s in runs:
+    for setup, run, s in runs:
         assert s["stopped"] == "answered" and s["fragments"] == 2
         labels = run.scene.fragment_ids(run.model, run.host())
         x = run.model.reference_positions_host[:, 0]
@@ -203,9 +209,16 @@ def test_disc_splits_in_two_halves(runs):
 
 
 def test_head_force_rises_peaks_and_drops(runs):
-    """The head force peaks before the crack reaches the loaded edge and has fallen below half its
-    peak by the split: a split disc carries no load (the 50% margin is far from the measured ~10%)."""
-    for run, s in runs:
+    """On the rigid head the head force peaks before the crack reaches the loaded edge and has fallen
+    below half its peak by the split: a split disc carries no load (the 50% margin is far from the
+    measured ~10%). Between bars it need not: the incident bar's end goes on pushing the two halves
+    apart against the pins after the crossing (measured at dx 2.5 mm: the peak at 45.6, 45.6, 59.8 us
+    against crossings at 50.9, 51.3, 50.4 us, and 49%, 54%, 71% of the peak at the split), so there
+    only the finite displacements are asserted."""
+    for setup, run, s in runs:
+        assert np.isfinite(run.host()["particle_displacement"]).all()
+        if setup == "defaults":
+            continue
         assert s["peak_head_force"] > 0.0 and s["peak_head_force_time"] < s["crack_crossing_time"]
         assert run.history[-1]["head_force"] < 0.5 * s["peak_head_force"]
         assert np.isfinite(run.host()["particle_displacement"]).all()

@@ -127,7 +127,7 @@ def test_moved_and_turned_nscb_gives_the_same_forces_and_damage():
     particles. Moved: the same to float64 rounding. Turned: against the yardstick of the same
     scene with its head speed changed by 2^-20 (measured: mean |force change| 1.9 N for that
     perturbation, 1.1 and 0.3 N for the turns onto z and x)."""
-    base = {"dx": 0.0025, "time_cap": 40.0e-6}
+    base = {"dx": 0.0025, "time_cap": 40.0e-6, "loading": "platen", "damage_law": "particle"}
 
     def forces(run):
         return np.array([[r["head_force"], r["support_force"]] for r in run.history])

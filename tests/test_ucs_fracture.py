@@ -2,8 +2,9 @@
 
 Single runs of a heterogeneous specimen are noisy; each comparison uses the mean of three
 seeds. The asserted orderings are the paper's qualitative findings (PHYSICS.md s.5); the
-margins measured at this resolution (peaks: homogeneous 177, omega 20 ~143, omega 5 ~68 MPa
-at 2 m/s; 0.4 m/s ~136 vs 20 m/s ~174 MPa) are many times the seed-to-seed scatter.
+margins measured at this resolution under the default law (the fault law; peaks: homogeneous
+177, omega 20 ~145, omega 5 ~75 MPa at 2 m/s; 0.4 m/s ~136 vs 20 m/s ~191 MPa) are many times the
+seed-to-seed scatter.
 """
 
 import json
@@ -52,13 +53,14 @@ def test_strain_rate_raises_strength(runs):
     assert mean(runs["fast"], "peak_stress") > mean(runs["slow"], "peak_stress")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known model limitation, docs/fracture.md 'Pulverisation': with the paper's traction-free damaged "
-    "particles (the default law) the failed region grows like a cavity until every breakable particle has "
-    "failed, at 0.4 and at 20 m/s alike, so no intact fragment of 1% of the specimen survives at either "
-    "speed; the pair and phase-field laws leave one piece at both (docs/fracture.md, 'Where the new laws "
-    "fall short')"))
 def test_strain_rate_raises_fragmentation(runs):
+    """The paper's finding that faster loading breaks the prism into more pieces: at dx 5 mm the default
+    law (the fault law) leaves 2, 2, 2 pieces at 20 m/s and 1, 2, 1 at 0.4 m/s (mean 2 > 1.33; at dx 2 mm
+    the nine speeds go 1, 2, 1, 2, 2, 2, 2, 2, 2 from 0.06 to 40 m/s, docs/studies/ucs-strain-rate.md).
+    A weak trend, far from the paper's many fragments at high rates, but the sign is the paper's. Under
+    the particle law (the default before 2026-12-23) the failed region grows like a cavity until no piece
+    of 1% is left at either speed (0, 0, 0 at 20 m/s; 1, 0, 0 at 0.4 m/s), and this test was a strict
+    xfail (docs/fracture.md, "What the pictures mean")."""
     assert mean(runs["fast"], "fragments") > mean(runs["slow"], "fragments")
 
 
@@ -106,15 +108,15 @@ def test_cli_ucs_records_seed_and_fields(tmp_path):
 
 
 # Energy bookkeeping of a fracture run: kinetic + strain + contact + viscous + hourglass + damage
-# dissipation against the initial energy, the platens' work and the (numerical) re-forming
-# energy, the last three booked per particle on the step path (gpdwarp/core/energy.py:
-# EnergyLedger). What is left is time integration through the failure cascade: at dx = 5 mm,
-# homogeneous, 2 m/s, seed 1 the final error is +0.74%, -0.15%, -0.07% at dt, dt/2, dt/4.
-# Measured over these 15 runs (largest |error| per case): homogeneous 0.007, omega 5 0.041,
-# omega 20 0.019, 0.4 m/s 0.025, 20 m/s 0.014. The bound leaves room for a change of seeds; a
-# term missing or counted twice moves the balance by far more (the damage dissipation is about
-# 60% of the platens' work in these runs, the re-forming energy -6%).
-ENERGY_BALANCE_BOUND = 0.06
+# dissipation (+ friction under the fault law) against the initial energy, the platens' work and the
+# (numerical) re-forming energy, booked per particle on the step path (gpdwarp/core/energy.py:
+# EnergyLedger). Measured over these 15 runs under the default law (the fault law; largest |error| per
+# case): homogeneous 0.0006, omega 5 0.0010, omega 20 0.0008, 0.4 m/s 0.0009, 20 m/s 0.0026, so the
+# project's bound of 2% holds with a margin of 8; a term missing or counted twice moves the balance by
+# far more (the damage dissipation and the friction are tens of per cent of the platens' work). Under
+# the particle law (the default before 2026-12-23) the failure cascade's time integration gave 0.007,
+# 0.041, 0.019, 0.025, 0.014 and the bound here was 6%.
+ENERGY_BALANCE_BOUND = 0.02
 
 
 def test_fracture_runs_balance_their_energy(runs):

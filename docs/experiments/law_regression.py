@@ -2,7 +2,7 @@
 
 Runs `make run`'s case (ucs, 2 m/s, omega 20, dx 2 mm, the particle law), the same case under every
 other law that was built before the change (pair, phasefield, residual, tensor) and nscb's default
-run, and compares every key of each summary but the wall-clock ones with the values recorded in
+run of the time (the particle law on the rigid head), and compares every key of each summary but the wall-clock ones with the values recorded in
 law_regression.json (written by `--record` at the commit named there; keys added since are listed,
 not compared). On the machine that
 recorded them the comparison is exact (bit-identical physics); `--rel` loosens it for another CPU.
@@ -34,7 +34,7 @@ CASES = {
     "ucs-phasefield": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "phasefield"}),
     "ucs-residual": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "residual"}),
     "ucs-tensor": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "tensor"}),
-    "nscb": ("nscb", {}),
+    "nscb": ("nscb", {"damage_law": "particle", "loading": "platen"}),  # nscb's default before 2026-12-23
 }
 
 

@@ -55,8 +55,9 @@ def fault_law_params() -> dict:
                          choices=("linear", "cohesive"), optional=True),
         "discrete_bands": Param(False, "", "fault law: pairs between two complete cracks become frictional "
                                 "contacts (docs/fracture.md)", kind=bool),
-        "release_open": Param(False, "", "fault law: a complete open tensile crack is released as the particle "
-                              "law releases a particle, out of every sum (docs/fracture.md)", kind=bool),
+        "release_open": Param(None, "", "fault law: a complete open tensile crack is released as the particle "
+                              "law releases a particle, out of every sum; none = the law's own, true under the linear release "
+                              "(docs/fracture.md)", kind=bool, optional=True),
     }
 
 

@@ -26,7 +26,11 @@ from gpdwarp.kernels import integrate as integrate_kernels
 from gpdwarp.kernels import neighbours as neighbour_kernels
 from gpdwarp.kernels import stress as stress_kernels
 from gpdwarp.kernels.launch import launch_split
-from gpdwarp.core.laws import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW, law_class
+from gpdwarp.core.laws import DAMAGE_LAWS, law_class
+
+# the law every other law's step is timed against, and whose kernels the breakdown times: the particle law (the
+# default until 2026-12-23; the default's own step, the fault law's, is `fault_law_over_particle_law_step`)
+REFERENCE_LAW = "particle"
 from gpdwarp.core.solver import GPDSolver
 
 # UCS specimen spacing for each size; "1M" is the lattice nearest a million particles that the
@@ -106,8 +110,8 @@ class SizeBench:
         scene = UCS({"dx": dx})
         model, _ = scene.build(device)
         self.model = model
-        # the fracture step is the default law's
-        fracture = GPDSolver(model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
+        # the fracture step is the reference law's (REFERENCE_LAW)
+        fracture = GPDSolver(model, damage=True, damage_law=REFERENCE_LAW, threads=threads)
         elastic = GPDSolver(model, damage=False, threads=threads)
         a, b = model.state(), model.state()
         self.fracture, self.elastic, self.a, self.b = fracture, elastic, a, b
@@ -119,7 +123,7 @@ class SizeBench:
         # every other law that checks failure, in its own representative damaged state
         # (DamageLaw.prepare_benchmark: the pair law's facets on 10% of the particles, ...)
         self.laws = {}
-        for name in [n for n in DAMAGE_LAWS if n != DEFAULT_DAMAGE_LAW and law_class(n).checks_failure]:
+        for name in [n for n in DAMAGE_LAWS if n != REFERENCE_LAW and law_class(n).checks_failure]:
             solver = GPDSolver(model, damage=True, damage_law=name, threads=threads)
             la, lb = model.state(), model.state()
             apply_bench_strain(model, la)
@@ -132,7 +136,7 @@ class SizeBench:
 
         placed_scene = UCS({"dx": dx, **BENCH_PLACEMENT})
         placed_model, _ = placed_scene.build(device)
-        placed = GPDSolver(placed_model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
+        placed = GPDSolver(placed_model, damage=True, damage_law=REFERENCE_LAW, threads=threads)
         qa, qb = placed_model.state(), placed_model.state()
         apply_bench_strain(placed_model, qa, placement_of(placed_scene.p, "y"))
         placed.update_forces(qa)
@@ -140,7 +144,7 @@ class SizeBench:
         # the same scene between split Hopkinson bars (the bar ends' update each step)
         bar_scene = UCS({"dx": dx, "loading": "shpb"})
         bar_model, _ = bar_scene.build(device)
-        barred = GPDSolver(bar_model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
+        barred = GPDSolver(bar_model, damage=True, damage_law=REFERENCE_LAW, threads=threads)
         ba, bb = bar_model.state(), bar_model.state()
         apply_bench_strain(bar_model, ba)
         barred.update_forces(ba)
@@ -151,7 +155,7 @@ class SizeBench:
         nscb = {}
         for loading in ("platen", "shpb"):
             nscb_model, _ = NSCB({"dx": dx, "loading": loading}).build(device)
-            solver = GPDSolver(nscb_model, damage=True, damage_law=DEFAULT_DAMAGE_LAW, threads=threads)
+            solver = GPDSolver(nscb_model, damage=True, damage_law=REFERENCE_LAW, threads=threads)
             na, nb = nscb_model.state(), nscb_model.state()
             apply_bench_strain(nscb_model, na)
             solver.update_forces(na)
@@ -168,7 +172,7 @@ class SizeBench:
             correction_kernels.launch_correction(model, fracture)
 
         times["correction_matrices"] = _timeit(all_corrections, device, repeat)
-        # the default law's own kernels (kernels/damage.py)
+        # the reference law's own kernels (the particle law's, kernels/damage.py)
         times["interaction_factor"] = _timeit(
             lambda: damage_kernels.launch_interaction_factor(model, fracture, fracture.law, a, t_new), device, repeat)
         times["deformation_and_stress_with_damage_check"] = _timeit(
@@ -240,7 +244,7 @@ class SizeBench:
             "elastic_particle_steps_per_second": n / times["elastic_step"],
             "fracture_step_over_two_floor_passes": times["fracture_step"] / (2.0 * times["floor_pair_pass"]),
             "elastic_over_fracture_step": times["elastic_step"] / times["fracture_step"],
-            **{f"{name}_law_over_{DEFAULT_DAMAGE_LAW}_law_step": times[f"{name}_law_step"] / times["fracture_step"]
+            **{f"{name}_law_over_{REFERENCE_LAW}_law_step": times[f"{name}_law_step"] / times["fracture_step"]
                for name in self.laws},
             "placed_over_origin_step": times["placed_fracture_step"] / times["fracture_step"],
             "shpb_over_platen_step": times["shpb_fracture_step"] / times["fracture_step"],
@@ -323,8 +327,8 @@ def format_report(report: dict) -> str:
                 f"elastic {r['elastic_particle_steps_per_second'] / 1e6:.2f} M; fracture step = "
                 f"{r['fracture_step_over_two_floor_passes']:.2f} x two floor passes; elastic/fracture = "
                 f"{r['elastic_over_fracture_step']:.2f}; {r['bytes_per_particle']:.0f} bytes/particle; "
-                + "".join(f"{name}-law step {r[f'{name}_law_over_{DEFAULT_DAMAGE_LAW}_law_step']:.2f} x the "
-                          f"{DEFAULT_DAMAGE_LAW} law's ({r[f'{name}_law_bytes_per_particle']:.0f} bytes/particle); "
+                + "".join(f"{name}-law step {r[f'{name}_law_over_{REFERENCE_LAW}_law_step']:.2f} x the "
+                          f"{REFERENCE_LAW} law's ({r[f'{name}_law_bytes_per_particle']:.0f} bytes/particle); "
                           for name in _bench_laws(r)) +
                 f"placed at (5, -3, 7) m and turned onto z "
                 f"{r['placed_over_origin_step']:.2f} x at the origin; between SHPB bars "
@@ -343,13 +347,13 @@ def format_report(report: dict) -> str:
     return "\n".join(lines)
 
 
-# the step of a law against the default law's, at 60k: the goals the issues that built them set (the speed
+# the step of a law against the reference law's (REFERENCE_LAW), at 60k: the goals the issues that built them set (the speed
 # issue's for the pair law, "Faults that slide"'s for the fault law)
 LAW_STEP_GOALS = {"pair": 1.3, "fault": 1.5}
 
 
 def _bench_laws(result: dict) -> list[str]:
-    """The laws whose steps a result timed besides the default law's, in the registry's order."""
+    """The laws whose steps a result timed besides the reference law's, in the registry's order."""
     return [name for name in DAMAGE_LAWS if f"{name}_law_step" in result["seconds"]]
 
 
@@ -386,9 +390,9 @@ def goals_table(report: dict) -> str:
             add(">= 10x the NumPy reference (60k)", f"{r['speedup_over_numpy']:.1f}x", r["speedup_over_numpy"] >= 10.0)
         add("elastic step <= 0.7x fracture step (60k)", f"{r['elastic_over_fracture_step']:.2f}", r["elastic_over_fracture_step"] <= 0.7)
         for name, limit in LAW_STEP_GOALS.items():
-            key = f"{name}_law_over_{DEFAULT_DAMAGE_LAW}_law_step"
+            key = f"{name}_law_over_{REFERENCE_LAW}_law_step"
             if key in r:
-                add(f"{name}-law fracture step <= {limit}x the {DEFAULT_DAMAGE_LAW} law's (60k, in its benchmarked "
+                add(f"{name}-law fracture step <= {limit}x the {REFERENCE_LAW} law's (60k, in its benchmarked "
                     "damaged state)", f"{r[key]:.2f}x", r[key] <= limit)
     if "7.5k" in by and "480k" in by:
         ratio = (by["480k"]["seconds"]["fracture_step"] / by["480k"]["particles"]) / (

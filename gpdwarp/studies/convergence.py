@@ -2,9 +2,9 @@
 
 Per resolution: the elastic modulus from ucs-elastic (analytic 32 GPa), the bar-wave speed
 (analytic c_0 = 3475 m/s; bar 300 x 12 x 12 mm, pulse width 20 mm, the same physical
-problem at every dx) and two ucs fracture runs at 2 m/s, omega 20, seed 1: with the paper's
-per-particle Weibull draw (strength_scaling none) and with the volume-scaled one (volume,
-gpdwarp/core/heterogeneity.py); peak stress and its change from the previous, coarser resolution.
+problem at every dx) and ucs fracture runs at 2 m/s, omega 20, seed 1 (FRACTURE_VARIANTS): the default
+law and the particle law with the paper's per-particle Weibull draw (strength_scaling none), the particle and
+pair laws with the volume-scaled one (volume, gpdwarp/core/heterogeneity.py); peak stress and its change from the previous, coarser resolution.
 Writes a CSV, a markdown table and a plot of error against wall time.
 """
 
@@ -31,13 +31,13 @@ def peak_spread(rows, key: str) -> float | None:
     return max(peaks) / min(peaks) - 1.0 if len(peaks) == len(SPREAD_RESOLUTIONS_MM) else None
 
 
-# The ucs fracture runs of each resolution: (key, damage law, strength scaling). The paper's law
-# and draw, its law with the weakest-link draw, and the pair law with it (the combination whose
-# peak converges: docs/speed-vs-error.md).
-FRACTURE_VARIANTS = (("particle", "particle", "none"), ("particle_volume", "particle", "volume"),
-                     ("pair_volume", "pair", "volume"))
-VARIANT_LABELS = {"particle": "particle law, per-particle draw", "particle_volume": "particle law, volume-scaled",
-                  "pair_volume": "pair law, volume-scaled"}
+# The ucs fracture runs of each resolution: (key, damage law, strength scaling). The default law (the fault
+# law) with the paper's draw, the paper's literal law and draw, that law with the weakest-link draw, and the
+# pair law with it (the combination whose peak converges: docs/speed-vs-error.md).
+FRACTURE_VARIANTS = (("fault", "fault", "none"), ("particle", "particle", "none"),
+                     ("particle_volume", "particle", "volume"), ("pair_volume", "pair", "volume"))
+VARIANT_LABELS = {"fault": "fault law (the default), per-particle draw", "particle": "particle law, per-particle draw",
+                  "particle_volume": "particle law, volume-scaled", "pair_volume": "pair law, volume-scaled"}
 
 
 def run_convergence(out: Path, resolutions=RESOLUTIONS, device="cpu", quiet=False) -> list[dict]:
@@ -94,8 +94,8 @@ def markdown(rows) -> str:
     lines = ["# Speed against error", "",
              "Made by `gpdwarp study convergence --out runs/convergence` on the machine described in "
              "docs/benchmarks.md. Errors against the analytic E = 32 GPa and c_0 = 3475 m/s; the ucs runs are "
-             "2 m/s, omega 20, seed 1: the particle law (the default) with the paper's per-particle Weibull draw "
-             "(strength_scaling none) and with the volume-scaled draw (strength_scaling volume, V_0 = (1.2 mm)^3), "
+             "2 m/s, omega 20, seed 1: the fault law (the default) and the particle law with the paper's per-particle Weibull draw "
+             "(strength_scaling none), the particle law also with the volume-scaled draw (strength_scaling volume, V_0 = (1.2 mm)^3), "
              "and the pair law with the volume-scaled draw.", "",
              "| dx (mm) | particles | steps (ucs / elastic) | wall s (first three) | ucs particle-steps/s | E error | nu error | "
              "c_0 error | " + " | ".join(f"peak, {VARIANT_LABELS[k]} (MPa) | change" for k, _, _ in FRACTURE_VARIANTS) + " |",

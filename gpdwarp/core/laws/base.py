@@ -36,8 +36,9 @@ from typing import ClassVar
 import numpy as np
 import warp as wp
 
-# the law of a run that names none
-DEFAULT_DAMAGE_LAW = "particle"
+# the law of a run that names none: chosen by the scorecard (docs/fracture.md, "The scorecard"; the particle
+# law before 2026-12-23)
+DEFAULT_DAMAGE_LAW = "fault"
 
 LAWS: dict[str, type["DamageLaw"]] = {}
 # the registered laws' names, in the order they registered (a live view: laws registered later,

@@ -54,7 +54,7 @@ class FaultLaw(DamageLaw):
                    "a second crack on another plane, then a granular point (Fei and Choo; kernels/fault.py)")
     options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
                "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
-               "discrete_bands": False, "max_cracks": 2, "granular": True, "release_open": False}
+               "discrete_bands": False, "max_cracks": 2, "granular": True, "release_open": None}
     damage_title = "crack damage"
     damage_continuous = True
     ledger_names = ("friction_dissipation", "band_contact_energy")
@@ -68,7 +68,10 @@ class FaultLaw(DamageLaw):
         # with cut_over_cracks or discrete_bands the force kernel skips the cut pairs, as for a law that
         # releases particles (the interaction factors stay 1: only the solver's cut pairs leave the sums)
         # release_open: a complete open tensile crack is released as the particle law releases a particle
-        # (traction free, out of every sum, its neighbours' pairs across it cut and corrections re-formed)
+        # (traction free, out of every sum, its neighbours' pairs across it cut and corrections re-formed);
+        # by default under the linear release without cut_over_cracks or discrete_bands (docs/fracture.md)
+        if self.release_open is None:
+            self.release_open = self.release == "linear" and not (self.cut_over_cracks or self.discrete_bands)
         self.release_open = bool(self.release_open)
         self.releases_particles = self.cut_over_cracks or self.discrete_bands or self.release_open
         if self.release_open and (self.cut_over_cracks or self.discrete_bands):
