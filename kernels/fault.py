@@ -3,7 +3,7 @@ closed frictional fault (after Fei and Choo 2020, CMAME 369, 113265, and 2021, C
 
 Everything here is in the reference frame of the total-Lagrangian solver (Green-Lagrange strain E,
 second Piola-Kirchhoff stress S), so a crack's normal n, fixed at its onset, turns with the particle
-and the law is objective without a spin term (as the tensor law's D, kernels/tensor.py).
+and the law is objective without a spin term.
 
 **Onset and plane** (`fault_plane`). An intact breakable particle whose stress meets its 3D
 Hoek-Brown criterion gets a crack normal n for good. Mode (`mode_rule`): `griffith` (the default)
@@ -62,10 +62,19 @@ fail. Each particle's obscuration time T (when the nearest zone reaches it) foll
 update T_i = min(T_i, T_j + |X_ij| / v) over its neighbours once per step (`propagate_obscuration`;
 exact while the zones grow by less than a support radius a step, 30 km/s here), seeded by the onsets.
 
+**Released open cracks** (`release_open`, on by default under route (a)). A smeared crack's opening is
+read by its neighbours through their pairs to it and over it as strain of their own, so an open band
+widens by its neighbours. A first crack that is tensile, complete (d = 1) and open is therefore
+released as the particle law releases a particle (compute_stress_fault): its stress along the plane is
+dissipated at once, from the next step its interaction factor is 0 (`apply_releases`), it leaves every
+sum, its neighbours' pairs across it are cut and their corrections re-formed (kernels/correction.py),
+and the energy the re-forming adds at fixed displacement is booked as re-forming energy against the
+energy before it (`energy_before_reform`). Closed and shear cracks, and particles past their first
+crack, stay the split's.
+
 **Energy.** Per step, at the step's strain E and from the last step's state: first the slip return
-at the old d (friction), then the new d at the new slip (damage). Each frees energy at fixed E; as
-for the residual law (kernels/residual.py, "Energy") the explicit step's second half-kick already
-uses the new stress, so each books V [psi_before - psi_after - 0.5 (S_before - S_after) : (E - E_n)],
+at the old d (friction), then the new d at the new slip (damage). Each frees energy at fixed E; the
+explicit step's second half-kick already uses the new stress, so each books V [psi_before - psi_after - 0.5 (S_before - S_after) : (E - E_n)],
 E_n the last step's strain: the friction work into `friction_work` (the ledger's own term), the rest
 into the damage dissipation. At fixed E the slip return lowers psi (it is a return onto a convex
 set at fixed normal traction), and so does d as long as the crack holds less energy than the rock.

@@ -8,15 +8,15 @@ A law whose damage is failed or not (`damage` 0/1, the particle law): damaged pa
 are drawn opaque red; intact rock is coloured by the axial stress -stress_yy in MPa (compression positive;
 `color="stress"`, the default) or drawn translucent grey (`color="grey"`).
 
-A law with a continuous damage (0..1: the pair law's broken fraction of a particle's pairs, the phase
-field's d): intact rock (damage == 0) is drawn translucent, coloured as above (opacity PAIR_INTACT_OPACITY,
+A law with a continuous damage (0..1: the fault law's crack damage, the phase field's d): intact rock (damage == 0) is drawn translucent, coloured as above (opacity PAIR_INTACT_OPACITY,
 or the grey of `color="grey"`), the damaged particles (damage > 0) opaque, coloured by their damage 0..1
-(light to dark red, the scalar bar titled by the law). Where the frame has frames/cracks_NNNNNN.vtu, every
-broken pair is a crack face: a thin disc of diameter CRACK_DISC_DIAMETER dx at the pair's current midpoint,
-normal to the facet that cut it, blue where the facet is tensile and magenta where it is shear (legend
+(light to dark red, the scalar bar titled by the law). Where the frame has frames/cracks_NNNNNN.vtu (the
+law's crack points, DamageLaw.crack_points: the fault law's cracks at damage >= 0.5), every crack is a
+crack face: a thin disc of diameter CRACK_DISC_DIAMETER dx at its point, in the crack's plane (normal to its
+`normal`), blue where the crack is tensile and magenta where it is shear (legend
 lower right; the cut view shows the faces within dx / 2 of the mid-plane); the damaged particles are then
 drawn at PAIR_DAMAGED_DIAMETER dx so that the faces show between them. Frames with more than
-MAX_CRACK_DISCS broken pairs draw an evenly spaced subset of them (see `crack_glyphs`; the label says so).
+MAX_CRACK_DISCS cracks draw an evenly spaced subset of them (see `crack_glyphs`; the label says so).
 
 Three views share one camera each for the whole run, computed once from the first frame's bounds:
 
@@ -54,7 +54,7 @@ STRESS_CMAP = "viridis"  # has no red in it, so damaged (red) particles stay unm
 OBLIQUE_DIRECTION = (1.0, 0.75, 1.6)  # camera direction from the specimen centre (x right, y up, z front)
 CUT_TOLERANCE = 1.0e-3
 PARTICLE_DIAMETER = 0.95  # drawn particle diameter / dx
-# a continuous damage field (the pair law, the phase field)
+# a continuous damage field (the fault law, the phase field)
 PAIR_INTACT_OPACITY = 0.22  # intact rock translucent, so the damaged particles and crack faces inside show
 PAIR_DAMAGED_DIAMETER = 0.55  # damaged particle diameter / dx where crack faces are drawn, so they show between
 DAMAGE_TITLE = "damage"  # the scalar bar's title where the run's law gives none
@@ -63,7 +63,7 @@ DAMAGE_CMAP_RANGE = (0.28, 1.0)  # the part of matplotlib's "Reds" used: light r
 CRACK_DISC_DIAMETER = 0.8  # crack-face disc diameter / dx
 CRACK_DISC_THICKNESS = 0.08  # crack-face disc thickness / dx
 CRACK_DISC_RESOLUTION = 12  # sides of the disc's polygon
-MAX_CRACK_DISCS = 20000  # more broken pairs than this in one render: an evenly spaced subset is drawn
+MAX_CRACK_DISCS = 20000  # more cracks than this in one render: an evenly spaced subset is drawn
 CRACK_RGB = {1: (0.0, 0.42, 1.0), 2: (0.86, 0.0, 0.78)}  # tensile blue, shear magenta: neither in viridis nor Reds
 CRACK_LABELS = {1: "tensile crack", 2: "shear crack"}
 CRACK_LEGEND_POSITION = (0.8, 0.03, 0.19, 0.07)  # x, y, width, height in the window: below the scalar bars
@@ -180,7 +180,8 @@ def read_frame(path: Path, native: bool = True):
 
 
 def crack_path(frame) -> Path | None:
-    """frames/cracks_NNNNNN.vtu of a frame (a FrameInfo or its path) if the run wrote it (pair law), else None."""
+    """frames/cracks_NNNNNN.vtu of a frame (a FrameInfo or its path) if the run wrote it (a law with crack points),
+    else None."""
     path = Path(frame.path if isinstance(frame, FrameInfo) else frame)
     if not path.name.startswith("frame_"):
         return None
@@ -189,8 +190,8 @@ def crack_path(frame) -> Path | None:
 
 
 def read_cracks(frame):
-    """The crack points of a frame (pyvista UnstructuredGrid: one vertex per broken pair, point data
-    `normal`, `mode`, `facet_time`, `break_time`), or None where the run wrote none (particle law)."""
+    """The crack points of a frame (pyvista UnstructuredGrid: one vertex per crack, point data `normal`,
+    `mode` and the law's others), or None where the run wrote none (the particle law)."""
     path = crack_path(frame)
     return None if path is None else read_frame(path)
 
@@ -241,8 +242,8 @@ def run_damage_field(run_dir: Path) -> dict | None:
 
 def fractional_damage(mesh) -> bool:
     """Whether the frame's `damage` is continuous (0..1) rather than 0/1, judged by the frame alone (for
-    runs whose config.json does not say, run_damage_field): frames with `facet_mode` (the pair law) or
-    with damage values strictly between 0 and 1."""
+    runs whose config.json does not say, run_damage_field): frames with `facet_mode` (the pair law's, retired)
+    or with damage values strictly between 0 and 1."""
     if "facet_mode" in mesh.point_data:
         return True
     if "damage" not in mesh.point_data:
@@ -267,19 +268,19 @@ def crack_disc(dx: float):
 
 
 def crack_glyphs(cracks, dx: float, keep: np.ndarray | None = None, max_discs: int = MAX_CRACK_DISCS):
-    """Crack faces as discs: one `crack_disc(dx)` per broken pair, centred at its midpoint, normal to its facet.
+    """Crack faces as discs: one `crack_disc(dx)` per crack point, centred at it, in the plane normal to its `normal`.
 
     Args:
         cracks: the frame's crack points (`read_cracks`): points [m] with point data `normal` and `mode`.
         dx: particle spacing [m].
         keep: optional mask of the crack points to draw (the cut view's slab).
-        max_discs: at most this many discs; with more broken pairs an evenly spaced subset (in the order of
-            the file, i.e. of the pairs' owner particles, so spread over the specimen) is drawn, which keeps
-            a render of a frame with 10^5 broken pairs to a few seconds.
+        max_discs: at most this many discs; with more cracks an evenly spaced subset (in the order of the
+            file, i.e. of the particles, so spread over the specimen) is drawn, which keeps a render of a
+            frame with 10^5 cracks to a few seconds.
 
     Returns:
         (glyphs, shown, total): a pyvista PolyData with `shown` copies of the disc (point data `mode`
-        copied onto each copy's points; empty when `shown` is 0) and the number of broken pairs selected.
+        copied onto each copy's points; empty when `shown` is 0) and the number of cracks selected.
     """
     pv = _pyvista()
     pts = np.asarray(cracks.points, dtype=np.float64).reshape(-1, 3)
@@ -422,7 +423,7 @@ class FrameRenderer:
             view: one of VIEWS.
             time: simulated time [s] for the label, or None.
             label: the label's first word (default: the view's name).
-            cracks: the frame's crack points (`read_cracks`; pair law), drawn as crack-face discs, or None.
+            cracks: the frame's crack points (`read_cracks`), drawn as crack-face discs, or None.
         """
         if view not in self.cameras:
             raise ValueError(f"view {view!r} is not accepted; accepted: {', '.join(VIEWS)}")
@@ -504,7 +505,7 @@ class FrameRenderer:
 
     def _draw_cracks(self, cracks, mesh, view: str, slab: np.ndarray) -> str:
         """Crack-face discs coloured by mode and their legend (kept while the frames have crack files, also
-        with no broken pairs yet); returns the label's line about them ('' without a crack file)."""
+        with no cracks yet); returns the label's line about them ('' without a crack file)."""
         pl = self.plotter
         if cracks is None:
             pl.remove_actor("cracks")
@@ -527,7 +528,7 @@ class FrameRenderer:
             pl.remove_actor("cracks")
         where = " in the slab" if view == "cut" else ""
         sampled = f" ({shown} drawn)" if shown < total else ""
-        return f"\nbroken pairs{where} {total}{sampled}"
+        return f"\ncracks{where} {total}{sampled}"
 
     def _bar_args(self, continuous: bool = False) -> dict:
         """The axial-stress scalar bar; beside a continuous damage in the upper half, the damage's bar below."""

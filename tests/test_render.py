@@ -31,14 +31,14 @@ def tiny_run(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def pair_run(tmp_path_factory):
-    """ucs under the pair damage law at dx = 5 mm to its end: 480 particles, 14 frames, the last ones with
-    thousands of broken pairs in frames/cracks_NNNNNN.vtu; a few seconds on a CPU."""
+def crack_run(tmp_path_factory):
+    """nscb on the rigid head under the default law (the fault law) at dx = 2.5 mm to its end: 1232 particles,
+    18 frames, the last with 605 cracks (585 tensile, 20 shear) in frames/cracks_NNNNNN.vtu; about 2 s."""
     from gpdwarp.run.runner import Run
     from gpdwarp.scenarios import get_scene
 
-    out = tmp_path_factory.mktemp("render-pair") / "run"
-    scene = get_scene("ucs")({"dx": 0.005, "damage_law": "pair"})
+    out = tmp_path_factory.mktemp("render-cracks") / "run"
+    scene = get_scene("nscb")({"dx": 0.0025, "loading": "platen"})
     Run(scene, out, device="cpu", quiet=True).execute()
     return out
 
@@ -215,7 +215,7 @@ def test_red_area_grows_with_damage(tmp_path):
     assert red["grey front"][0] > 1.3 * red["front"][2]
 
 
-# ---------------------------------------------------------------------------------- (d) pair law: crack faces
+# ---------------------------------------------------------------------------------- (d) crack faces
 
 
 def _crack_pixels(img):
@@ -228,22 +228,22 @@ def _crack_pixels(img):
     return int(tensile.sum()), int(shear.sum())
 
 
-def test_pair_law_renders_draw_damage_and_crack_faces(pair_run, tiny_run, tmp_path, capsys):
+def test_crack_faces_are_drawn_in_their_planes_by_mode(crack_run, tiny_run, tmp_path, capsys):
     import imageio.v3 as iio
 
     from gpdwarp.cli import main
 
-    frames = F.list_frames(pair_run)
+    frames = F.list_frames(crack_run)
     last = frames[-1]
     mesh, cracks = F.read_frame(last.path), F.read_cracks(last)
     assert F.fractional_damage(mesh) and not F.fractional_damage(F.read_frame(F.list_frames(tiny_run)[0].path))
     n = cracks.n_points
     modes = np.asarray(cracks.point_data["mode"])
-    assert n > 100 and set(np.unique(modes)) == {1, 2}, "the run must end with tensile and shear broken pairs"
+    assert n > 100 and set(np.unique(modes)) == {1, 2}, "the run must end with tensile and shear cracks"
 
-    # one disc per broken pair, centred at the pair's midpoint, lying in the plane normal to its facet
-    dx = F.run_dx(pair_run, mesh)
-    assert dx == pytest.approx(0.005)
+    # one disc per crack, centred at its particle, lying in the crack's plane
+    dx = F.run_dx(crack_run, mesh)
+    assert dx == pytest.approx(0.0025)
     glyphs, shown, total = F.crack_glyphs(cracks, dx)
     disc = F.crack_disc(dx)
     assert shown == total == n
@@ -260,52 +260,62 @@ def test_pair_law_renders_draw_damage_and_crack_faces(pair_run, tiny_run, tmp_pa
     assert radial.max() == pytest.approx(0.5 * F.CRACK_DISC_DIAMETER * dx, rel=1e-3)  # ... and 0.8 dx across
     copied_modes = np.asarray(glyphs.point_data["mode"]).reshape(n, disc.n_points)
     np.testing.assert_array_equal(copied_modes, np.repeat(modes[:, None], disc.n_points, axis=1))
-    few, shown, total = F.crack_glyphs(cracks, dx, max_discs=100)  # many broken pairs: a subset is drawn
+    few, shown, total = F.crack_glyphs(cracks, dx, max_discs=100)  # many cracks: a subset is drawn
     assert (shown, total, few.n_points) == (100, n, 100 * disc.n_points)
 
-    # the images: translucent intact rock, opaque damaged particles coloured by their broken fraction, and the
-    # crack faces in both colours; without the crack file no face colour appears, with one but no broken pair
+    # the images: translucent intact rock, opaque damaged particles coloured by their crack damage, and the
+    # crack faces in both colours; without the crack file no face colour appears, with one but no crack
     # only the legend's two swatches (a few pixels), and a particle-law frame ignores a crack file given to it
     pixels = SMALL[0] * SMALL[1]
-    with F.make_renderer(pair_run, frames, window_size=SMALL) as r:
+    with F.make_renderer(crack_run, frames, window_size=SMALL) as r:
+        faces = {}
         for view in F.VIEWS:
-            tensile, shear = _crack_pixels(r.render(mesh, view, last.time, cracks=cracks))
-            assert tensile > 0.02 * pixels and shear > 0.02 * pixels, (view, tensile, shear)
+            faces[view] = _crack_pixels(r.render(mesh, view, last.time, cracks=cracks))
             assert _crack_pixels(r.render(mesh, view, last.time)) == (0, 0), view
             legend_only = _crack_pixels(r.render(F.read_frame(frames[0].path), view, 0.0,
                                                  cracks=F.read_cracks(frames[0])))
             assert max(legend_only) < 0.002 * pixels, (view, legend_only)
+        # measured (200 x 200): tensile 0.51%, 2.35%, 0.13% of the pixels in the front, oblique and cut views (the
+        # ligament's crack is seen edge-on from the front), shear 26, 23 and 3 pixels (20 shear cracks under
+        # the head): half of each sum over the views
+        print("crack-face pixels (tensile, shear) per view:", faces)
+        assert sum(t for t, _ in faces.values()) > 0.5 * 0.0299 * pixels
+        assert sum(m for _, m in faces.values()) > 0.5 * 52
         assert r.plotter.actors["intact"].GetProperty().GetOpacity() == pytest.approx(F.PAIR_INTACT_OPACITY)
         r.render(mesh, "front", last.time, cracks=cracks)
         damaged = r.plotter.actors["damaged"]
         assert damaged.GetProperty().GetOpacity() == 1.0 and tuple(damaged.mapper.scalar_range) == (0.0, 1.0)
         assert damaged.mapper.dataset.n_points == int((np.asarray(mesh.point_data["damage"]) > 0).sum())
         # the scalar bar is titled as the run's law says (config.json damage_law), over two lines
-        assert F.run_damage_field(pair_run)["damage_title"] == "broken fraction of pairs"
-        assert "broken fraction\nof pairs" in r.plotter.scalar_bars
+        assert F.run_damage_field(crack_run)["damage_title"] == "crack damage"
+        assert any("crack" in t and "damage" in t for t in r.plotter.scalar_bars.keys()), r.plotter.scalar_bars.keys()
     tiny_frames = F.list_frames(tiny_run)
     with F.make_renderer(tiny_run, tiny_frames, window_size=SMALL) as r:
         img = r.render(F.read_frame(tiny_frames[-1].path), "front", 0.0, cracks=cracks)
         assert _crack_pixels(img) == (0, 0) and "cracks" not in r.plotter.actors
         assert r.plotter.actors["intact"].GetProperty().GetOpacity() == 1.0
 
-    # the CLI writes the frames and the strip of a pair-law run
+    # the CLI writes the frames and the strip of a run with cracks
     out = tmp_path / "r"
-    rc = main(["render", str(pair_run), "--frames", "--strip", "--every", "6", "--size", "160x160",
+    rc = main(["render", str(crack_run), "--frames", "--strip", "--every", "6", "--size", "160x160",
                "--out", str(out)])
     assert rc == 0, capsys.readouterr().err
     chosen = F.select_frames(frames, 6)
     expected = frames[::6] + ([] if (len(frames) - 1) % 6 == 0 else [frames[-1]])
     assert chosen[-1] is frames[-1] and chosen == expected  # every 6th and the last
+    cli_faces = []
     for view in F.VIEWS:
         for frame in chosen:
             assert iio.imread(F.frame_png(out, view, frame)).shape[:2] == (160, 160)
-        tensile, shear = _crack_pixels(iio.imread(F.frame_png(out, view, last)))
-        assert tensile > 0.02 * 160 * 160 and shear > 0.02 * 160 * 160, view
+        cli_faces.append(_crack_pixels(iio.imread(F.frame_png(out, view, last))))
+    # measured (160 x 160): tensile 0.45%, 2.36%, 0.11% of the pixels, shear 16, 23, 3 pixels: half of each sum
+    assert sum(t for t, _ in cli_faces) > 0.5 * 0.0292 * 160 * 160 and sum(m for _, m in cli_faces) > 0.5 * 42, cli_faces
     strip = iio.imread(out / "strip.png")  # at the run's five events (events.json)
     assert strip.shape[:2] == (3 * 160, 5 * 160)
-    # the last column, the load at 30% of the peak: faces in every view
-    assert min(_crack_pixels(strip[:, 4 * 160:])) > 3 * 0.02 * 160 * 160
+    # the last column, the load at 30% of the peak: faces of both modes (measured: tensile 1.73% of a 160 x 160
+    # panel over the three views, shear 46 pixels; half of each)
+    tensile, shear = _crack_pixels(strip[:, 4 * 160:])
+    assert tensile > 0.5 * 0.0173 * 160 * 160 and shear > 0.5 * 46, (tensile, shear)
 
 
 # ---------------------------------------------------------------------------------- memory

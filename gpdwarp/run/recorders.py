@@ -131,7 +131,7 @@ def point_data(model, host: dict, law=DamageLaw, fragment_id: np.ndarray | None 
     """VTK point data, SI units, tension-positive stress (see README 'Frames').
 
     `damage` is the law's damage field (DamageLaw.damage_field: 0/1 failed under the particle law,
-    the phase field's damage, the broken fraction of the particle's pairs under the pair law, ...),
+    the phase field's damage, the fault law's crack damage, ...),
     `damage_mode` the failure's mode, and the law adds its own fields (DamageLaw.frame_fields)."""
     n = model.particle_count
     sigma = host["particle_stress"].astype(np.float64)
@@ -158,7 +158,7 @@ def point_data(model, host: dict, law=DamageLaw, fragment_id: np.ndarray | None 
 
 class FrameRecorder:
     """Writes frames/frame_NNNNNN.vtu (vertex cells at the current positions) and frames.pvd; for a
-    law with crack points (DamageLaw.crack_points: the pair law's broken pairs) also
+    law with crack points (DamageLaw.crack_points: the fault law's cracks) also
     frames/cracks_NNNNNN.vtu and cracks.pvd."""
 
     def __init__(self, run_dir: Path, existing: list[tuple[float, str]] | None = None, law=DamageLaw):

@@ -38,6 +38,8 @@ RELEASE_CROSSINGS = 1.0
 RELEASES = ("linear", "cohesive")
 # route (b)'s phase-field length in dx (the phase field law's, gpdwarp/core/laws/phasefield.py)
 PHASE_FIELD_LENGTH_RATIO = 1.0
+# the cracks drawn as crack faces (crack_points) from this damage on: the paper's reading of its pictures
+CRACK_POINT_DAMAGE = 0.5
 # the benchmarked state: a crack on this share of the particles, half released, at 45 degrees
 BENCH_CRACK_FRACTION = 0.1
 
@@ -51,7 +53,8 @@ def coulomb_plane_angle(friction: float) -> float:
 class FaultLaw(DamageLaw):
     name = "fault"
     description = ("a crack plane per particle, released over release_time, then a closed frictional fault; "
-                   "a second crack on another plane, then a granular point (Fei and Choo; kernels/fault.py)")
+                   "a second crack on another plane, then a granular point; a complete open crack leaves the sums "
+                   "(Fei and Choo; kernels/fault.py)")
     options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
                "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
                "discrete_bands": False, "max_cracks": 2, "granular": True, "release_open": None}
@@ -237,6 +240,28 @@ class FaultLaw(DamageLaw):
                 "crack_open": np.where(cracked[:, 0], host["fault_open"], 0).astype(np.int32),
                 "crack_slip": np.linalg.norm(host["fault_slip"], axis=1).astype(np.float32),
                 "crack_stage": host["fault_stage"].astype(np.int32)}
+
+    @classmethod
+    def crack_points(cls, model, host):
+        """The cracked particles at crack damage >= CRACK_POINT_DAMAGE (the paper's reading of its pictures),
+        each as a point at its current position [m] with its first crack's normal in the current frame
+        (F^-T n, normalised), its mode (1 tensile, 2 shear), its onset time [s], its damage, whether it is
+        open, its stage (1: a second crack, 2: a granular point): the renders draw each as a crack-face disc
+        in the crack's plane, blue where tensile and magenta where shear."""
+        d = host["fault_damage"]
+        sel = np.flatnonzero((host["particle_damage"] != 0) & (d >= CRACK_POINT_DAMAGE))
+        x = model.reference_positions_host[sel].astype(np.float64) + host["particle_displacement"][sel]
+        n = host["fault_normal"][sel].astype(np.float64)
+        F = host.get("particle_deformation_gradient")
+        if F is not None and len(sel):
+            n = np.einsum("pji,pj->pi", np.linalg.inv(F[sel].astype(np.float64)), n)
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+        return {"points": x, "normal": n.astype(np.float32),
+                "mode": host["particle_damage"][sel].astype(np.int32),
+                "facet_time": host["particle_damage_time"][sel].astype(np.float32),
+                "damage": d[sel].astype(np.float32),
+                "open": host["fault_open"][sel].astype(np.int32),
+                "stage": host["fault_stage"][sel].astype(np.int32)}
 
     @classmethod
     def pair_state(cls, model, host):
