@@ -4,6 +4,6 @@ Import as `gpdwarp.kernels.<topic>`.
 """
 
 KERNEL_MODULES = (
-    "sph", "neighbours", "material", "correction", "stress", "damage", "pairs", "phasefield", "forces", "contact",
+    "sph", "neighbours", "material", "correction", "stress", "damage", "phasefield", "forces", "contact",
     "integrate", "floor", "residual", "tensor", "facets", "fault",
 )

@@ -19,14 +19,14 @@ Monaghan artificial viscosity (Monaghan 1992), for approaching pairs only:
     mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2),  Pi_ij = (-alpha c mu_ij + beta mu_ij^2) / rho
     f_i += -m_i m_j Pi_ij grad_i W_ij
 
-Under a law whose failed particles leave the sums (the particle law) only bonded pairs interact
+Under a law whose failed particles leave the sums (the particle law; the fault law's released cracks, and
+its cut pairs) only bonded pairs interact
 here: both interaction factors f > 0 as the stress kernel read them (`interaction`, the factors
 at the step's time), so that the forces are those of the strain energy that kernel evaluated; a
 particle that fails in this step with an instantaneous release has A = 0 already but keeps its
 pairs until the next step's correction drops it. The hourglass penalty is scaled by the factors
 after this step's failures (`interaction_after`), f_i f_j; fully released particles meet others
-through contact only. Under a law with weighted pairs (the pair law) a cut pair's force is that of
-its effective relative displacement; the other laws keep every pair (the factors stay 1).
+through contact only. The other laws keep every pair (the factors stay 1).
 
 W(|X_ij|) and |grad W(|X_ij|)| are evaluated here from the reference distance (one
 polynomial for both) rather than stored per pair. A stored per-pair weight costs 4 B x ~54
@@ -41,7 +41,6 @@ kernel (docs/benchmarks.md, docs/experiments/force_kernel_ab.py).
 import warp as wp
 
 from gpdwarp.kernels.launch import launch_split
-from gpdwarp.kernels.facets import effective_force, is_cut, pair_facet_normal
 from gpdwarp.kernels.sph import wendland_c2_value_and_slope
 
 # Warp's default CPU flags (wp.config.cpu_compiler_flags) cap LLVM's SLP vectoriser at a
@@ -73,9 +72,6 @@ def compute_forces(
     pk1_corrected: wp.array[wp.mat33],
     interaction: wp.array[float],
     interaction_after: wp.array[float],
-    pair_weight: wp.array[wp.vec2],
-    pair_facet: wp.array[wp.int32],
-    facet_normal: wp.array[wp.vec3],
     smoothing_length: float,
     youngs_modulus: float,
     density: float,
@@ -84,7 +80,6 @@ def compute_forces(
     viscosity_alpha: float,
     viscosity_beta: float,
     releases_particles: int,
-    weighted_pairs: int,
     # outputs
     force: wp.array[wp.vec3],
     viscous_power: wp.array[float],
@@ -123,17 +118,6 @@ def compute_forces(
                 continue
             f_j = interaction_after[j]
             f_stress += (Ai + pk1_corrected[j]) * g
-        elif weighted_pairs != 0:
-            # a law whose cut pairs carry weights on a facet (DamageLaw.weighted_pairs): the pair's
-            # force through its effective relative displacement (kernels/facets.py), hourglass and
-            # viscosity scaled by its weight
-            w_k = pair_weight[k]
-            if is_cut(w_k):
-                n = pair_facet_normal(Xi, reference_position[j], facet_normal[pair_facet[k]])
-                f_stress += effective_force((Ai + pk1_corrected[j]) * g, w_k, n, X_ij - x_ij)
-                f_j = wp.min(w_k[0], w_k[1])
-            else:
-                f_stress += (Ai + pk1_corrected[j]) * g
         else:
             f_stress += (Ai + pk1_corrected[j]) * g
         r2 = wp.dot(x_ij, x_ij)
@@ -156,8 +140,6 @@ def compute_forces(
                 pi = (-viscosity_alpha * sound_speed * mu + viscosity_beta * mu * mu) / density
                 # |grad_i W| at the reference distance; direction current
                 dw = w[1]
-                if weighted_pairs != 0:
-                    dw *= f_j
                 f_visc += (mi * particle_mass[j] * pi * dw) * e
     force[i] = Vi * f_stress + f + f_visc
     viscous_power[i] = wp.dot(f_visc, vi)
@@ -183,7 +165,6 @@ def launch_forces(model, solver, state, force_out):
             solver.particle_pk1_corrected,
             solver.particle_interaction,
             solver.particle_interaction_out,
-            *solver.pair_weights,
             model.smoothing_length,
             model.material.youngs_modulus,
             model.material.density,
@@ -192,7 +173,6 @@ def launch_forces(model, solver, state, force_out):
             solver.viscosity_alpha,
             solver.viscosity_beta,
             int(solver.law.releases_particles),
-            int(solver.law.weighted_pairs),
         ],
         outputs=[force_out, solver.particle_viscous_power, solver.particle_hourglass_power],
     )

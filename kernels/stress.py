@@ -8,8 +8,8 @@ Total-Lagrangian GPD/SPH (Bonet and Lok 1999; Ganzenmueller 2015):
 The force kernel needs A_i = P_i L_i; each law's stress pass forms it once per particle. This
 module holds the pieces the laws share and the elastic pass of rock that never fails
 (`damage_law = none`, gpdwarp/core/laws/none.py); each law's own stress kernel and launcher live
-in its kernel file (kernels/damage.py the particle law, pairs.py, phasefield.py, residual.py,
-tensor.py). It imports no law.
+in its kernel file (kernels/damage.py the particle law, phasefield.py, residual.py, tensor.py, fault.py).
+It imports no law.
 """
 
 import warp as wp
@@ -107,7 +107,7 @@ def launch_elastic_stress(model, solver, state):
     )
 
 
-# The laws that keep every particle in the sums with the intact correction (residual, tensor) -------
+# Laws that keep every particle in the sums with the intact correction (residual, tensor; a plug-in's start)
 
 @wp.func
 def kept_strain_and_onset(
@@ -136,7 +136,7 @@ def kept_strain_and_onset(
     last_strain: wp.array[wp.mat33],
     damage_counter: wp.array[wp.int32],
 ):
-    """The start of the residual and tensor laws' stress kernels, for particle i: F over all its
+    """The start of a stress kernel that keeps every particle in the sums, for particle i: F over all its
     pairs with the intact correction (written out), the Green-Lagrange strain E and its elastic
     stress S, the onset check of an intact breakable particle (onset_mode: its mode and time
     written out, counted), and the strain of the last step (E itself outside a time step,
@@ -165,7 +165,7 @@ def kept_strain_and_onset(
 
 
 def kept_law_inputs(model, solver, state_in, state_out) -> list:
-    """The inputs that the residual and tensor kernels start with (kept_strain_and_onset's arrays
+    """The inputs that such kernels (and the fault law's) start with (kept_strain_and_onset's arrays
     and the rock's lambda), in their order."""
     return [model.neighbour_offsets, model.neighbour_indices, model.pair_gradient, solver.pair_broken,
             model.particle_volume, solver.particle_correction, model.particle_sigma_c, model.particle_breakable,
@@ -174,7 +174,7 @@ def kept_law_inputs(model, solver, state_in, state_out) -> list:
 
 
 def kept_law_outputs(solver, state_out) -> list:
-    """The outputs that the residual and tensor kernels start with, in their order."""
+    """The outputs that such kernels (and the fault law's) start with, in their order."""
     return [state_out.particle_deformation_gradient, state_out.particle_stress, solver.particle_pk1_corrected,
             state_out.particle_strain_energy, state_out.particle_damage, state_out.particle_damage_time,
             state_out.particle_damage_dissipation]

@@ -37,7 +37,7 @@ EXPECTED_PEAK_STRAIN = 0.004
 RAMP_OVER_PEAK_TIME = 2.0
 MAX_RAMP_TIME = 30.0e-6
 # the parameters that are options of the damage laws (GPDSolver passes each to the laws that have it)
-LAW_OPTIONS = ("release_time", "crack_tracking", *FAULT_LAW_OPTIONS)
+LAW_OPTIONS = ("release_time", *FAULT_LAW_OPTIONS)
 
 
 @register
@@ -57,8 +57,6 @@ class UCS(Scene):
                             choices=DAMAGE_LAWS),
         "release_time": release_time_param(),
         **fault_law_params(),
-        "crack_tracking": Param(False, "", "pair law: failures near a crack only continue it (docs/fracture.md)",
-                                kind=bool),
         "strain_cap": Param(0.02, "-", "nominal strain at which the run stops at the latest", low=0.0, high=0.2, low_open=True),
         "stop_ratio": Param(0.3, "-", "stop once both platen stresses < stop_ratio x peak ...", low=0.0, high=1.0),
         "settle_time": Param(20.0e-6, "s", "... and the fragment count is unchanged for this long", low=0.0, high=1.0e-2),

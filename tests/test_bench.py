@@ -11,8 +11,8 @@ from gpdwarp.studies.bench import HAND_WRITTEN_MARKER
 
 KERNELS = ("neighbour_build", "correction_matrices", "deformation_and_stress_with_damage_check",
            "stress_divergence_hourglass_viscosity", "particle_contact", "integration", "fracture_step",
-           "elastic_step", "floor_pair_pass", "pair_law_step", "phasefield_law_step", "residual_law_step",
-           "tensor_law_step")
+           "elastic_step", "floor_pair_pass", "phasefield_law_step", "residual_law_step",
+           "tensor_law_step", "fault_law_step")
 
 
 def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):
@@ -32,12 +32,13 @@ def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):
     # flag 1 B per pair) and two states of displacement, velocity, force, F and stress (2 x 108 B)
     floor = r["pairs"] * 17 / r["particles"] + 2 * 108
     assert floor < r["bytes_per_particle"] < 3 * floor
-    # the pair law's history on top: two weight buffers (vec2, 8 B each), facet index, softening and
-    # break time (4 B each) per pair, facet normal, strengths (12 B each) and flag (4 B) per particle
-    # and the twin map of the pairs (4 B per pair, kept on the model once the pair law asked for it)
-    extra = r["pair_law_bytes_per_particle"] - r["bytes_per_particle"]
-    assert extra == pytest.approx(32 * r["pairs"] / r["particles"] + 28, rel=0.01)
-    print(f"7.5k: pair-law step {r['pair_law_over_particle_law_step']:.2f} x the particle law's, +{extra:.0f} B/particle")
+    # the fault law's crack state on top, per particle: normals, slips and second-crack vectors (5 vec3,
+    # 60 B), the last strain (mat33, 36 B), damage, open flags, friction work, stage, its time and damage,
+    # the second crack's open flag, the shear at onset, the release flag and the energy before a
+    # re-forming (10 x 4 B); less the particle law's energy before a re-forming (4 B): 132 B
+    extra = r["fault_law_bytes_per_particle"] - r["bytes_per_particle"]
+    assert extra == pytest.approx(132.0, abs=1.0)
+    print(f"7.5k: fault-law step {r['fault_law_over_particle_law_step']:.2f} x the particle law's, +{extra:.0f} B/particle")
     print(f"7.5k: {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
           f"{r['bytes_per_particle']:.0f} B/particle (floor of the count {floor:.0f})")
 

@@ -248,14 +248,14 @@ def test_failure_dissipates_the_strain_energy_the_particle_held(device, release_
 
 FRACTURE_ONLY_KERNELS = {
     "particle": {"compute_interaction_factor", "compute_energy_before_reform", "apply_particle_contact"},
-    "pair": {"update_pair_softening", "compute_energy_before_pairs", "assign_facet_pairs", "apply_particle_contact"},
+    "fault": {"compute_stress_fault", "energy_before_reform", "apply_releases", "apply_particle_contact"},
 }
 
 
 @pytest.mark.parametrize("law", sorted(FRACTURE_ONLY_KERNELS))
 def test_scene_without_damage_launches_no_damage_or_contact_kernel(device, monkeypatch, law):
     """A scene pays only for the physics it enables: an elastic solver never launches the
-    damage law's kernels (interaction factor or pair softening, energy booking, facet cuts) or
+    damage law's kernels (interaction factor or the fault law's stress pass, energy booking, releases) or
     particle contact, while a fracture solver with a failed particle launches them all (the same
     steps, recorded through warp.launch)."""
     import warp as wp

@@ -246,12 +246,12 @@ def fault_host(solver, state) -> dict:
 
 
 def test_a_flaw_in_compression_arrests_under_the_fault_law():
-    """The single defect of tests/test_pair_law.py (the uniform prism, one particle made a flaw by hand,
+    """The single defect of gpdwarp.studies.verification (the uniform prism, one particle made a flaw by hand,
     here a released crack inclined at 45 degrees, DamageLaw.open_pore) loaded to half the prism's strength,
     92 MPa of 185: the failures it causes stay near it (Sammis and Ashby: short cracks that arrest), where
-    the particle law's cavity runs away (more than 500 failed by 41.5 MPa, tests/test_pair_law.py).
+    the particle law's cavity runs away (more than 500 failed by 41.5 MPa, measured with the retired pair law's test at 7b80063).
     Asserted: fewer than 50 failures, all within 5 dx, at 92 MPa. At dx 3 mm (the pore scales with dx,
-    tests/test_pair_law.py DEFECT_DX; measured: the flaw alone at 94.1 MPa, as at 2 mm)."""
+    the retired tests/test_pair_law.py DEFECT_DX; measured: the flaw alone at 94.1 MPa, as at 2 mm)."""
     from gpdwarp.studies.verification import single_defect
 
     r = single_defect("fault", 92.0e6, dx=3.0e-3)

@@ -197,17 +197,17 @@ def test_damage_law_none_is_elastic_rock_with_ucs_elastic_modulus(tmp_path):
 
 
 def test_a_law_option_belongs_to_its_law():
-    """crack_tracking is the pair law's: with another law the CLI refuses it (exit 2, naming it), and the
+    """release_open is the fault law's: with another law the CLI refuses it (exit 2, naming it), and the
     solver refuses an option its law does not have."""
-    code, _, err = cli("validate", "ucs", "--set", "damage_law=phasefield", "--set", "crack_tracking=true")
-    assert code == 2 and "crack_tracking" in err and "pair" in err
+    code, _, err = cli("validate", "ucs", "--set", "damage_law=phasefield", "--set", "release_open=true")
+    assert code == 2 and "release_open" in err and "fault" in err
     from gpdwarp import GPDSolver
     from helpers import block
 
     model, _ = block((0.006, 0.006, 0.006), 2.0e-3, "cpu")
     with pytest.raises(ValueError, match="release_time"):
         GPDSolver(model, damage=True, damage_law="phasefield", release_time=1e-6)
-    GPDSolver(model, damage=True, damage_law="phasefield", crack_tracking=False)  # off: ignored
+    GPDSolver(model, damage=True, damage_law="phasefield", release_open=False)  # off: ignored
     with pytest.raises(ValueError, match="damage_law = 'nonesuch' is not accepted: one of particle"):
         GPDSolver(model, damage=True, damage_law="nonesuch")
 

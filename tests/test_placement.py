@@ -91,14 +91,14 @@ def test_absolute_float32_coordinates_were_the_cause(elastic_runs, monkeypatch):
     assert abs(bad / ref - 1.0) > 0.01
 
 
-@pytest.mark.parametrize("law", ["particle", "pair"])
+@pytest.mark.parametrize("law", ["particle", "fault"])
 def test_moved_and_turned_fracture_gives_the_same_peak_and_damage_pattern(law):
     """ucs at dx 4 mm, 2 m/s, omega 20: peak stress and the set of damaged particles (the same
     particles with the same Weibull draws: the placement keeps their order).
 
     A moved scene is bit-identical. A turned one rounds differently, and a failure cascade
     amplifies rounding: the yardstick is the same scene with its platen speed changed by 2^-20
-    (1e-6, the float32 rounding of a few operations), run beside it. Measured under the pair law:
+    (1e-6, the float32 rounding of a few operations), run beside it. Measured under the pair law (retired since):
     that perturbation changes 81 of 661 damaged particles, the turns 18 and 73; under the
     particle law 0 for all. The turned scene must differ by at most twice the perturbed one
     (plus 2% of the damaged particles)."""

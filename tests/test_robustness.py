@@ -758,13 +758,13 @@ def interrupted_at(out: Path, step: int, params: dict) -> None:
         run.execute()
 
 
-@pytest.mark.parametrize("law, loading", [("particle", {}), ("pair", {}), ("phasefield", {}),
+@pytest.mark.parametrize("law, loading", [("particle", {}), ("fault", {}), ("phasefield", {}),
                                           ("particle", {"loading": "shpb", "speed": 20.0})])
 def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path, law, loading):
     """Restart points before damage, between the first failure and the contact check that
     switches particle contact on (CONTACT_CHECK_INTERVAL), and after: every state array,
-    solver array (correction matrices, cut pairs, damage counter; under the pair law its pair
-    weights, softening and facets) and history row equal.
+    solver array (correction matrices, cut pairs, damage counter; under the fault law its crack
+    planes, slips, damage and releases) and history row equal.
 
     With solver.reset_caches() alone, instead of the saved solver arrays, the correction
     matrices come back the same, but the damage counter restarts at 0, contact switches on

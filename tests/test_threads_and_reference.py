@@ -22,18 +22,17 @@ def run_fracture(threads: int, steps: int = 400, law: str = "particle"):
     return a.numpy(), solver
 
 
-@pytest.mark.parametrize("law", ["particle", "pair", "phasefield"])
+@pytest.mark.parametrize("law", ["particle", "fault", "phasefield"])
 def test_bit_identical_for_one_and_two_threads(law):
-    """Every pair kernel gathers over its own particle (the pair law's softening writes each
-    pair from its lower-index end only), so the split of the particle range over threads cannot
-    change a single bit (kernels/launch.py)."""
+    """Every pair kernel gathers over its own particle, so the split of the particle range over threads
+    cannot change a single bit (kernels/launch.py)."""
     one, s1 = run_fracture(1, law=law)
     two, s2 = run_fracture(2, law=law)
     assert np.count_nonzero(one["particle_damage"]) > 0 and s1.contact_active  # damage and contact exercised
     for name in one:
         assert np.array_equal(one[name], two[name]), name
-    # every array of the solver and its law (the pair law's weights, softening and facets, the phase field's
-    # damage and driving force, the cut pairs)
+    # every array of the solver and its law (the fault law's crack planes, slips and releases, the phase
+    # field's damage and driving force, the cut pairs)
     arrays1, arrays2 = s1.arrays(), s2.arrays()
     assert arrays1.keys() == arrays2.keys() and "pair_broken" in arrays1
     for name in arrays1:

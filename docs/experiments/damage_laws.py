@@ -1,5 +1,7 @@
 """The three damage laws side by side: the tables of docs/experiments/damage_laws.md.
 
+The pair law was retired on 2026-12-23 (docs/fracture.md, "The scorecard"): its cases here run from commit 7b80063.
+
 NOT part of the package. Runs, each in a fresh process (two at a time, one thread each):
 - ucs (omega 20, seed 1, dx 2 mm) at 0.4, 2 and 20 m/s under the particle, pair and phase-field laws;
 - the pair law at 2 m/s with one material or law constant changed: G_I x 10 (K_IC 4.74 MPa m^0.5),

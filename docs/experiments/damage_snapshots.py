@@ -4,18 +4,14 @@ NOT part of the package. Runs ucs (omega 20, seed 1, dx 2 mm unless --set says o
 one law past the scene's stop, and at each time prints the platen stress, the fully damaged or
 broken share and the pieces (the run's own fragment count, and the components of the particles
 that are not fully damaged over face-neighbour pairs, as for voxels), and draws two slices of
-the prism (mid-thickness and next to a face; pair law: each particle's broken fraction of its
-pairs; phase field: its damage d; particle and residual laws: failed or not; tensor law: the
-largest eigenvalue of its damage tensor).
+the prism (mid-thickness and next to a face; phase field: its damage d; particle and residual laws: failed
+or not; fault law: its crack damage d). The pair law (retired on 2026-12-23, docs/fracture.md) and the tensor law
+are drawn by this script at commit 7b80063.
 
     .venv/bin/python docs/experiments/damage_snapshots.py phasefield --times 170,180,185,190,225 \\
         --out docs/images/damage-laws/phasefield-2ms.png
-    .venv/bin/python docs/experiments/damage_snapshots.py pair --times 128,133,138,145 \\
-        --out docs/images/damage-laws/pair-2ms.png
     .venv/bin/python docs/experiments/damage_snapshots.py residual --times 124,126,129,132,135 \\
         --out docs/images/damage-laws/residual-2ms.png
-    .venv/bin/python docs/experiments/damage_snapshots.py tensor --times 135,150,165,180,220 \\
-        --out docs/images/damage-laws/tensor-2ms.png
     .venv/bin/python docs/experiments/damage_snapshots.py fault --times 135,145,150,155,163 \\
         --out docs/images/damage-laws/fault-2ms.png
 """
@@ -47,7 +43,7 @@ def face_pieces(model, intact: np.ndarray) -> list[float]:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("law", choices=["particle", "pair", "phasefield", "residual", "tensor", "fault"])
+    ap.add_argument("law", choices=["particle", "phasefield", "residual", "fault"])
     ap.add_argument("--times", default="170,180,185,190,225", help="times [us], comma-separated")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="ucs parameter")
     ap.add_argument("--out", type=Path, default=None, help="PNG of the slices")
@@ -79,24 +75,11 @@ def main():
             value = host["phase_damage"]
             intact = value < 0.95
             share = f"fully damaged (d >= 0.95) {100 * np.mean(~intact):.1f}%, d >= 0.5 {100 * np.mean(value >= 0.5):.1f}%"
-        elif args.law == "pair":
-            from gpdwarp.core.laws import law_class
-
-            value = law_class("pair").damage_field(model, host)
-            intact = value < 1.0
-            q = host["pair_softening"]
-            share = f"broken pairs {100 * np.mean(q >= 1.0):.1f}%, facets {100 * np.mean(host['particle_damage'] != 0):.1f}%"
         elif args.law == "fault":
             value = host["fault_damage"]
             intact = value < 0.5  # the paper's reading of its pictures (docs/fracture.md, pieces)
             share = (f"d >= 0.5 {100 * np.mean(~intact):.1f}%, cracked {100 * np.mean(host['particle_damage'] != 0):.1f}%, "
                      f"open {100 * np.mean((host['fault_open'] != 0) & (host['particle_damage'] != 0)):.1f}%")
-        elif args.law == "tensor":
-            value = np.linalg.eigvalsh(host["tensor_damage"].astype(np.float64))[:, -1]
-            intact = value < 0.95
-            q = run.scene.fracture.pair_state(host)[0]
-            share = (f"fully damaged along a direction {100 * np.mean(~intact):.1f}%, started "
-                     f"{100 * np.mean(host['particle_damage'] != 0):.1f}%, broken pairs {100 * np.mean(q >= 1.0):.1f}%")
         else:
             value = (host["particle_damage"] != 0).astype(float)
             intact = value == 0
@@ -120,8 +103,8 @@ def main():
                 ax[r, c].set_xticks([])
                 ax[r, c].set_yticks([])
                 ax[r, c].set_title(f"{t * 1e6:.0f} us, {stress / 1e6:.0f} MPa" if r == 0 else f"z layer {z}", fontsize=8)
-        label = {"phasefield": "damage d", "pair": "broken fraction of pairs", "particle": "failed",
-                 "residual": "failed (frictional)", "tensor": "largest eigenvalue of D", "fault": "crack damage d"}[args.law]
+        label = {"phasefield": "damage d", "particle": "failed", "residual": "failed (frictional)",
+                 "fault": "crack damage d"}[args.law]
         fig.suptitle(f"ucs, {args.law} law: {label} (dark = 1); top row mid-thickness, bottom row next to a face",
                      fontsize=9)
         plt.tight_layout()

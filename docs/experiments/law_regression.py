@@ -1,7 +1,8 @@
 """Do the damage laws give the numbers they gave before a refactoring? (the issue "One home per damage law")
 
 Runs `make run`'s case (ucs, 2 m/s, omega 20, dx 2 mm, the particle law), the same case under every
-other law that was built before the change (pair, phasefield, residual, tensor) and nscb's default
+other law that was built before the change and is still shipped (phasefield, residual, tensor; the pair law,
+retired on 2026-12-23, is compared at commit 7b80063) and nscb's default
 run of the time (the particle law on the rigid head), and compares every key of each summary but the wall-clock ones with the values recorded in
 law_regression.json (written by `--record` at the commit named there; keys added since are listed,
 not compared). On the machine that
@@ -9,7 +10,7 @@ recorded them the comparison is exact (bit-identical physics); `--rel` loosens i
 
     python docs/experiments/law_regression.py --record     # before the change (about 25 min here)
     python docs/experiments/law_regression.py              # after it: prints and exits 1 on a difference
-    python docs/experiments/law_regression.py --case ucs-pair --case nscb
+    python docs/experiments/law_regression.py --case ucs-phasefield --case nscb
 
 The same comparison at a tiny size runs in the test suite (tests/test_law_regression.py).
 """
@@ -30,7 +31,6 @@ WALL_CLOCK_KEYS = ("wall_seconds", "particle_steps_per_second")
 
 CASES = {
     "ucs-particle": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "particle"}),
-    "ucs-pair": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "pair"}),
     "ucs-phasefield": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "phasefield"}),
     "ucs-residual": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "residual"}),
     "ucs-tensor": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "tensor"}),

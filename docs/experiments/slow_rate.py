@@ -1,5 +1,7 @@
 """Does slower loading let a crack unload the prism before the rest fails? ucs at 1 /s and 6.67 /s.
 
+The pair law was retired on 2026-12-23 (docs/fracture.md, "The scorecard"): its cases here run from commit 7b80063.
+
 NOT part of the package (docs/experiments/README.md, "Measured: loading 33 times slower").
 
     python docs/experiments/slow_rate.py [RUNS]     # RUNS: a folder of run directories (default runs/slow-rate)

@@ -1,4 +1,7 @@
 """The ucs peak against dx under the two Weibull draws for the pair law and the phase field (the
+
+The pair law was retired on 2026-12-23 (docs/fracture.md, "The scorecard"): its cases here run from commit 7b80063.
+
 particle law's rows are in `gpdwarp study convergence`, docs/speed-vs-error.md).
 
 ucs at 2 m/s, omega 20, seed 1, dx 3, 2, 1.5, 1 mm, strength_scaling none and volume; two runs

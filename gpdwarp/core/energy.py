@@ -35,7 +35,7 @@ def particle_contact_energy(model, host: dict, pairs: tuple | None = None, refer
     """Penalty energy [J] of particle-particle contact (kernels/contact.py), sum over pairs of k (d_c - r)^2 / 2.
 
     Pairs closer than the contact distance d_c, except unbroken ones (both intact and
-    neighbours in the reference configuration; with reference_bonded, as under the pair law, every
+    neighbours in the reference configuration; with reference_bonded, as under the fault law, every
     reference pair), which the continuum handles. Searched among
     the damaged particles and their reference neighbours (a k-d tree on the host): contact
     between intact free surfaces of two fragments far from any damage is left out.

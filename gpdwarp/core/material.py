@@ -19,11 +19,11 @@ class Material:
         sigma_c: uniaxial compressive strength of an intact particle [Pa]; the Weibull
             scale lambda_0 when the specimen is heterogeneous.
         hb_m, hb_s: Hoek-Brown m and s [-].
-        fracture_toughness: mode I fracture toughness K_IC [Pa m^0.5] of the pair damage law
-            (kernels/pairs.py); 1.5 MPa m^0.5 is a mid-range value for marble (Atkinson and
+        fracture_toughness: mode I fracture toughness K_IC [Pa m^0.5] of the laws with a fracture energy
+            (the fault law's route (b), the phase field); 1.5 MPa m^0.5 is a mid-range value for marble (Atkinson and
             Meredith 1987, table 11.8: 0.6-2.6 MPa m^0.5 for marbles); the paper gives none.
             Mode I fracture energy G_I = K_IC^2 / E = 70 J/m^2.
-        shear_fracture_energy: G_II [J/m^2] of the pair law's shear facets. The shear fracture
+        shear_fracture_energy: G_II [J/m^2] of shear cracks (the fault law's route (b), the phase field). The shear fracture
             energy of intact rock from post-failure curves is 1e3-1e4 J/m^2 and grows with
             confinement (Wong 1982, Westerly granite); 3e3 J/m^2, the geometric middle of that
             range, for the unconfined specimens of this project (docs/fracture.md shows 1e3 and 1e4).

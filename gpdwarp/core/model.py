@@ -96,25 +96,6 @@ class Cylinder:
     position = Plane.position
 
 
-def pair_twins(offsets: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """For the k-th pair (i, j) of the CSR lists, the index of (j, i) in j's list.
-
-    Every list is sorted and every pair is listed from both ends (the search is symmetric,
-    slits sever both entries), so the twin is found by a binary search in j's list. Pair kernels
-    of the pair damage law (kernels/pairs.py) update the pair from its lower-index end and
-    write both entries through this map."""
-    count = int(offsets[-1])
-    owner = np.repeat(np.arange(len(offsets) - 1, dtype=np.int64), np.diff(offsets))
-    j = indices[:count].astype(np.int64)
-    # sort keys (particle, neighbour) of all entries; the twin of (i, j) is the entry keyed (j, i)
-    keys = owner * (len(offsets) - 1) + j
-    twin_keys = j * (len(offsets) - 1) + owner
-    twin = np.searchsorted(keys, twin_keys)  # keys are sorted: CSR by owner, each list by neighbour
-    if count and (twin.max() >= count or not np.array_equal(keys[twin], twin_keys)):
-        raise ValueError("neighbour lists are not symmetric: a pair is listed from one end only")
-    return twin.astype(np.int32) if count else np.zeros(1, np.int32)
-
-
 class ModelBuilder:
     """Collects particles (on a lattice of spacing dx) and rigid planes, then finalises a Model."""
 
@@ -255,7 +236,6 @@ class Model:
             self.neighbour_offsets = wp.array(offsets, dtype=wp.int32, device=d)
             self.neighbour_indices = wp.array(indices if len(indices) else np.zeros(1, np.int32), dtype=wp.int32, device=d)
         self.pair_count = int(self.neighbour_offsets.numpy()[-1])
-        self._pair_twin = None
         self.pair_gradient = wp.zeros(max(self.pair_count, 1), dtype=wp.vec3, device=d)
         correction_kernels.launch_pair_gradients(self)
 
@@ -324,15 +304,6 @@ class Model:
     def offsets(self, points) -> np.ndarray:
         """Points [m] in the user's coordinates as the kernels see them: float32 offsets from the origin."""
         return (np.asarray(points, np.float64).reshape(-1, 3) - self.origin).astype(np.float32)
-
-    @property
-    def pair_twin(self) -> wp.array:
-        """pair_twins() of the neighbour lists, int32 on the device; built when the pair law first
-        asks for it (4 B per pair that the other laws do not need)."""
-        if self._pair_twin is None:
-            self._pair_twin = wp.array(pair_twins(self.neighbour_offsets.numpy(), self.neighbour_indices.numpy()),
-                                       dtype=wp.int32, device=self.device)
-        return self._pair_twin
 
     def plane_index(self, name: str) -> int:
         for k, p in enumerate(self.planes):

@@ -65,7 +65,7 @@ class GPDSolver:
             GPDWARP_THREADS environment variable, else the number of cores available. Results
             are bit-identical for any value.
         law_options: the law's own options (DamageLaw.options: release_time of the particle law,
-            crack_tracking of the pair law, ...). An option the law does not have is refused unless
+            release_open of the fault law, ...). An option the law does not have is refused unless
             it is off (False or None), so a scene may pass its options whatever the law.
     """
 
@@ -103,9 +103,6 @@ class GPDSolver:
         # history, rebuilt from it on restart
         self.pair_broken = wp.zeros(max(model.pair_count, 1), dtype=wp.uint8, device=d)
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
-        # what the force kernel reads of a law without weighted pairs: one-element stand-ins
-        self._no_pair_weights = (wp.full(1, wp.vec2(1.0, 1.0), dtype=wp.vec2, device=d),
-                                 wp.zeros(1, dtype=wp.int32, device=d), wp.zeros(1, dtype=wp.vec3, device=d))
         self._correction_formed = False
         self.law = law_cls(self, **{k: v for k, v in law_options.items()
                                     if k in law_cls.options or v not in (None, False)})
@@ -122,12 +119,6 @@ class GPDSolver:
     def damage_enabled(self) -> bool:
         """Whether the law evaluates the failure criterion (False only for `none`)."""
         return self.law.checks_failure
-
-    @property
-    def pair_weights(self) -> tuple:
-        """(weights, facet index, facet normal) of the law's weighted pairs for the force kernel,
-        or one-element stand-ins (never read) for a law without them."""
-        return self.law.pair_weights() or self._no_pair_weights
 
     def arrays(self) -> dict[str, wp.array]:
         """Every device array of the solver and its law by name (checkpoints)."""

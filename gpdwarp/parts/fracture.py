@@ -2,12 +2,11 @@
 
 Definitions (also in docs/fracture.md):
 - damaged fraction: the share of particles that have failed: met their criterion (under the
-  pair law: have a crack facet; under the particle law: were released).
+  fault law: have a crack; under the particle law: were released).
 - broken-pair fraction (laws with a bond graph): the share of neighbour pairs the law counts as
-  broken (DamageLaw.pair_state): under the pair law those whose cohesion is spent (q = 1); under
-  the phase field those whose either end is crack (damage >= 0.95); under the residual law those
-  with a failed end (a failed particle has no cohesion left, only friction); under the tensor law
-  those whose either end is damaged along the pair's reference direction n, n . D . n >= 0.95.
+  broken (DamageLaw.pair_state): under
+  the phase field those whose either end is crack (damage >= 0.95); under the fault law those whose
+  both ends are fully cracked, or one with an open crack (DamageLaw.pair_state).
 - crack initiation: the first record at which the damaged fraction reaches
   INITIATION_FRACTION (0.1% of the particles; a single weak particle failing is noise, a
   cluster of them is a crack). The first failure of any particle is reported too.
@@ -19,8 +18,8 @@ Definitions (also in docs/fracture.md):
   from 1% and 5% of the mass, with the share of the particles at damage >= 0.5) and as separated
   pieces (components over the pairs the law has not broken); the unbreakable particles of the
   loading belong to neither (gpdwarp/parts/fragments.py).
-- failure mode label: the share of shear among the broken pairs (pair law: by the mode of the
-  facet that cut them) or among the damaged particles (particle law) at the end: below 25%
+- failure mode label: the share of shear among the broken pairs (a law with a bond graph: by the
+  mode of the end that broke them) or among the damaged particles (particle law) at the end: below 25%
   "tensile splitting", 25% to 75% "mixed shear-tension", above 75% "shear".
 """
 

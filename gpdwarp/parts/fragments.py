@@ -1,7 +1,7 @@
 """Fragments: connected components of particles linked by unbroken neighbour pairs.
 
-Under the pair damage law (BondFragmentCounter) every particle belongs to the rock and a pair
-is broken once its traction is gone (its softening q = 1, kernels/pairs.py): the fragments
+Under a law with a bond graph (BondFragmentCounter: the fault law, the phase field) every particle
+belongs to the rock and a pair is broken once the law says so (DamageLaw.pair_state, q = 1): the fragments
 are the components of the bond graph (scipy.sparse.csgraph), counted from a stated minimum size.
 
 Under the particle law (FragmentCounter) a pair is unbroken while both its particles are intact
@@ -20,7 +20,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 DEFAULT_MIN_FRACTION = 0.01
-# pair law: a fragment has at least this many particles (at dx = 2 mm, 0.08 cm^3); the counts
+# a law with a bond graph: a fragment has at least this many particles (at dx = 2 mm, 0.08 cm^3); the counts
 # for other minimum sizes are reported beside it (BondFragmentCounter.COUNTED_SIZES)
 DEFAULT_MIN_PARTICLES = 10
 
@@ -39,7 +39,7 @@ def _each_pair_once(model):
 
 
 class BondFragmentCounter:
-    """Fragments of the pair law: components over the pairs whose cohesion is left (q < 1).
+    """Fragments of a law with a bond graph: components over the pairs it has not broken (q < 1).
 
     A component counts as a fragment from `min_particles` particles on; smaller ones are debris.
     Returned with their masses [kg] (largest first), the largest one's share of the specimen's

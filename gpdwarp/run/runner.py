@@ -162,7 +162,17 @@ class Run:
         missing = [k for k in ("scene", "params", "dt") if k not in config]
         if missing:
             raise ParameterError(f"--resume '{run_dir}': config.json lacks {', '.join(missing)}")
-        scene = scene_class(config["scene"])(config["params"])
+        cls_ = scene_class(config["scene"])
+        params = dict(config["params"])
+        for name in [k for k in params if k not in cls_.params]:
+            # a parameter retired since the run was written (the pair law's crack_tracking): at its off value
+            # it changed nothing, and the run resumes without it; set, the run needs the commit that wrote it
+            if params[name] not in (None, False):
+                raise ParameterError(f"--resume '{run_dir}': parameter '{name}' = {params[name]!r} no longer exists "
+                                     f"(retired); resume the run with the gpdwarp that wrote it "
+                                     f"({config.get('versions', {}).get('gpdwarp', 'its config.json')})")
+            del params[name]
+        scene = cls_(params)
         if checkpoint_interval is None:
             checkpoint_interval = config.get("checkpoint_interval")
         run = cls(

@@ -121,7 +121,7 @@ class SizeBench:
         fracture.update_forces(a)
         fracture.contact_active = True
         # every other law that checks failure, in its own representative damaged state
-        # (DamageLaw.prepare_benchmark: the pair law's facets on 10% of the particles, ...)
+        # (DamageLaw.prepare_benchmark: the fault law's cracks on 10% of the particles, ...)
         self.laws = {}
         for name in [n for n in DAMAGE_LAWS if n != REFERENCE_LAW and law_class(n).checks_failure]:
             solver = GPDSolver(model, damage=True, damage_law=name, threads=threads)
@@ -249,13 +249,8 @@ class SizeBench:
             "placed_over_origin_step": times["placed_fracture_step"] / times["fracture_step"],
             "shpb_over_platen_step": times["shpb_fracture_step"] / times["fracture_step"],
             "nscb_shpb_over_platen_step": times["nscb_shpb_fracture_step"] / times["nscb_fracture_step"],
-            # the twin map of the pairs lives on the model once the pair law asked for it: the particle law's
-            # figure leaves it out
-            "bytes_per_particle": (array_bytes(model, self.a, self.b, self.fracture, self.fracture.law, points=n)
-                                   - (model._pair_twin.capacity if model._pair_twin is not None else 0)) / n,
-            **{f"{name}_law_bytes_per_particle": (array_bytes(model, la, lb, s, s.law, points=n)
-                                                  - (model._pair_twin.capacity if model._pair_twin is not None
-                                                     and not s.law.uses_pair_twin else 0)) / n
+            "bytes_per_particle": array_bytes(model, self.a, self.b, self.fracture, self.fracture.law, points=n) / n,
+            **{f"{name}_law_bytes_per_particle": array_bytes(model, la, lb, s, s.law, points=n) / n
                for name, (s, la, lb) in self.laws.items()},
         }
         if self.numpy_seconds is not None:
@@ -348,8 +343,8 @@ def format_report(report: dict) -> str:
 
 
 # the step of a law against the reference law's (REFERENCE_LAW), at 60k: the goals the issues that built them set (the speed
-# issue's for the pair law, "Faults that slide"'s for the fault law)
-LAW_STEP_GOALS = {"pair": 1.3, "fault": 1.5}
+# issue "Faults that slide"'s for the fault law, at most 1.5x the particle law's)
+LAW_STEP_GOALS = {"fault": 1.5}
 
 
 def _bench_laws(result: dict) -> list[str]:

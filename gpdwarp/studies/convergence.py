@@ -3,8 +3,8 @@
 Per resolution: the elastic modulus from ucs-elastic (analytic 32 GPa), the bar-wave speed
 (analytic c_0 = 3475 m/s; bar 300 x 12 x 12 mm, pulse width 20 mm, the same physical
 problem at every dx) and ucs fracture runs at 2 m/s, omega 20, seed 1 (FRACTURE_VARIANTS): the default
-law and the particle law with the paper's per-particle Weibull draw (strength_scaling none), the particle and
-pair laws with the volume-scaled one (volume, gpdwarp/core/heterogeneity.py); peak stress and its change from the previous, coarser resolution.
+law and the particle law with the paper's per-particle Weibull draw (strength_scaling none), the particle law
+with the volume-scaled one (volume, gpdwarp/core/heterogeneity.py); peak stress and its change from the previous, coarser resolution.
 Writes a CSV, a markdown table and a plot of error against wall time.
 """
 
@@ -32,12 +32,12 @@ def peak_spread(rows, key: str) -> float | None:
 
 
 # The ucs fracture runs of each resolution: (key, damage law, strength scaling). The default law (the fault
-# law) with the paper's draw, the paper's literal law and draw, that law with the weakest-link draw, and the
-# pair law with it (the combination whose peak converges: docs/speed-vs-error.md).
+# law) with the paper's draw, the paper's literal law and draw, and that law with the weakest-link draw (the
+# retired pair law with it converged: docs/speed-vs-error.md, made at commit 7b80063).
 FRACTURE_VARIANTS = (("fault", "fault", "none"), ("particle", "particle", "none"),
-                     ("particle_volume", "particle", "volume"), ("pair_volume", "pair", "volume"))
+                     ("particle_volume", "particle", "volume"))
 VARIANT_LABELS = {"fault": "fault law (the default), per-particle draw", "particle": "particle law, per-particle draw",
-                  "particle_volume": "particle law, volume-scaled", "pair_volume": "pair law, volume-scaled"}
+                  "particle_volume": "particle law, volume-scaled"}
 
 
 def run_convergence(out: Path, resolutions=RESOLUTIONS, device="cpu", quiet=False) -> list[dict]:
@@ -73,7 +73,6 @@ def run_convergence(out: Path, resolutions=RESOLUTIONS, device="cpu", quiet=Fals
             row[f"peak_change_{key}"] = None if key not in previous else peak / previous[key] - 1.0
             row[f"damaged_fraction_{key}"] = out_run["damaged_fraction"]
             row[f"wall_seconds_{key}"] = out_run["wall_seconds"]
-        row["broken_pair_fraction_pair_volume"] = runs["pair_volume"].get("broken_pair_fraction")
         previous = {key: r["peak_stress"] for key, r in runs.items()}
         rows.append(row)
         if not quiet:
@@ -95,8 +94,8 @@ def markdown(rows) -> str:
              "Made by `gpdwarp study convergence --out runs/convergence` on the machine described in "
              "docs/benchmarks.md. Errors against the analytic E = 32 GPa and c_0 = 3475 m/s; the ucs runs are "
              "2 m/s, omega 20, seed 1: the fault law (the default) and the particle law with the paper's per-particle Weibull draw "
-             "(strength_scaling none), the particle law also with the volume-scaled draw (strength_scaling volume, V_0 = (1.2 mm)^3), "
-             "and the pair law with the volume-scaled draw.", "",
+             "(strength_scaling none), the particle law also with the volume-scaled draw (strength_scaling volume, "
+             "V_0 = (1.2 mm)^3).", "",
              "| dx (mm) | particles | steps (ucs / elastic) | wall s (first three) | ucs particle-steps/s | E error | nu error | "
              "c_0 error | " + " | ".join(f"peak, {VARIANT_LABELS[k]} (MPa) | change" for k, _, _ in FRACTURE_VARIANTS) + " |",
              "|---|---|---|---|---|---|---|---|" + "---|---|" * len(FRACTURE_VARIANTS)]

@@ -86,7 +86,7 @@ def single_defect(damage_law: str, stop_stress: float, max_failed: int = 500, dx
             "solver": solver}
 
 
-def notched_bar(dx: float = 2.0e-3, speed: float = 0.2, duration: float = 500.0e-6, damage_law: str = "pair",
+def notched_bar(dx: float = 2.0e-3, speed: float = 0.2, duration: float = 500.0e-6, damage_law: str = "fault",
                 material: Material | None = None, law_options: dict | None = None) -> dict:
     """A 60 x 20 x 10 mm bar of uniform strength with a notch (a slit a quarter of its height deep
     at mid-length, x = 30 mm), its end layers clamped and pulled apart at `speed` [m/s] each after

@@ -9,8 +9,7 @@ a law: they ask it. What they ask:
   kernels/contact.py and the energy ledger):
   `releases_particles` (failed particles leave the stress and force sums through the interaction
   factors and cut pairs the solver holds, and the correction matrices are re-formed without them),
-  `weighted_pairs` (cut pairs enter the sums through per-pair weights resolved on a facet,
-  `pair_weights()`), `reference_pairs_bonded` (every reference pair belongs to the continuum,
+  `reference_pairs_bonded` (every reference pair belongs to the continuum,
   so particle contact skips it), `checks_failure` (the law evaluates the criterion at all);
 - **its arrays**, allocated by the law in `__init__` (the solver holds only what every law
   shares: correction matrices, interaction factors, cut pairs, A = P L); checkpoints store them
@@ -19,7 +18,7 @@ a law: they ask it. What they ask:
   state** (`stress`, for outputs and checks, without advancing time), `reset` after loading a state;
 - **its outputs**: `output_arrays()` (host views of what the host side reads), `damage_field`
   (the `damage` field of frames, 0..1 per particle, and of the paper's count of pieces),
-  `frame_fields` (its extra frame fields), `crack_points` (broken pairs as points, or None),
+  `frame_fields` (its extra frame fields), `crack_points` (its cracks as points with a normal, or None),
   `damage_title` and `damage_continuous` (what the renders say of `damage`);
 - **its fragment graph** (`bond_graph`, `pair_state`) and **ledger terms** (`ledger_terms`);
 - hand-made states for verification and benchmarks (`open_pore`, `prepare_benchmark`).
@@ -94,7 +93,6 @@ class DamageLaw:
     options: ClassVar[dict] = {}
     # what the continuum kernels need to know
     releases_particles: ClassVar[bool] = False
-    weighted_pairs: ClassVar[bool] = False
     reference_pairs_bonded: ClassVar[bool] = True
     checks_failure: ClassVar[bool] = True
     # fragments: over the bond graph of pair_state (True), or of the intact particles over the
@@ -105,9 +103,6 @@ class DamageLaw:
     damage_continuous: ClassVar[bool] = False
     # energy terms the law books besides the damage dissipation (names of ledger_terms' keys)
     ledger_names: ClassVar[tuple] = ()
-    # the law writes both entries of a pair through the model's pair_twin map (built for it; the
-    # benchmark counts its memory against the law)
-    uses_pair_twin: ClassVar[bool] = False
 
     def __init__(self, solver, **options):
         unknown = sorted(set(options) - set(self.options))
@@ -152,12 +147,8 @@ class DamageLaw:
         """Host views of the law's arrays that its host side reads (copy before the next step)."""
         return {}
 
-    def pair_weights(self):
-        """(weights vec2, facet index int32, facet normal vec3) for a law with weighted_pairs, else None."""
-        return None
-
     def open_pore(self, solver, state, particle: int) -> None:
-        """Make `particle` a cavity by hand, before loading (tests/test_pair_law.py's single defect):
+        """Make `particle` a cavity by hand, before loading (gpdwarp/studies/verification.py's single defect):
         failed, carrying no tension. Default: its damage code, then the solver's caches from it."""
         state.particle_damage.numpy()[particle] = 1
         state.particle_damage_time.numpy()[particle] = 0.0
@@ -181,7 +172,8 @@ class DamageLaw:
 
     @classmethod
     def crack_points(cls, model, host: dict):
-        """Broken pairs as points for frames/cracks_NNNNNN.vtu ({'points': [m, 3], field: ...}), or None."""
+        """The law's cracks as points for frames/cracks_NNNNNN.vtu ({'points': [m, 3], 'normal': [m, 3],
+        'mode': [m] (1 tensile, 2 shear), other fields ...}; the renders draw each as a crack-face disc), or None."""
         return None
 
     @classmethod
