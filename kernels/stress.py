@@ -8,8 +8,7 @@ Total-Lagrangian GPD/SPH (Bonet and Lok 1999; Ganzenmueller 2015):
 The force kernel needs A_i = P_i L_i; each law's stress pass forms it once per particle. This
 module holds the pieces the laws share and the elastic pass of rock that never fails
 (`damage_law = none`, gpdwarp/core/laws/none.py); each law's own stress kernel and launcher live
-in its kernel file (kernels/damage.py the particle law, phasefield.py, residual.py, tensor.py, fault.py).
-It imports no law.
+in its kernel file (kernels/damage.py the particle law, phasefield.py, fault.py). It imports no law.
 """
 
 import warp as wp
@@ -107,7 +106,7 @@ def launch_elastic_stress(model, solver, state):
     )
 
 
-# Laws that keep every particle in the sums with the intact correction (residual, tensor; a plug-in's start)
+# Laws that keep every particle in the sums with the intact correction (a plug-in's start, tests/test_law_interface.py)
 
 @wp.func
 def kept_strain_and_onset(

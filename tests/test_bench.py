@@ -11,8 +11,7 @@ from gpdwarp.studies.bench import HAND_WRITTEN_MARKER
 
 KERNELS = ("neighbour_build", "correction_matrices", "deformation_and_stress_with_damage_check",
            "stress_divergence_hourglass_viscosity", "particle_contact", "integration", "fracture_step",
-           "elastic_step", "floor_pair_pass", "phasefield_law_step", "residual_law_step",
-           "tensor_law_step", "fault_law_step")
+           "elastic_step", "floor_pair_pass", "phasefield_law_step", "fault_law_step")
 
 
 def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):

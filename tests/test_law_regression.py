@@ -33,12 +33,10 @@ TINY = {"dx": 0.005, "speed": 20.0}
 CASES = {
     "ucs-particle": ("ucs", {**TINY, "damage_law": "particle"}),
     "ucs-phasefield": ("ucs", {**TINY, "damage_law": "phasefield"}),
-    "ucs-residual": ("ucs", {**TINY, "damage_law": "residual"}),
-    "ucs-tensor": ("ucs", {**TINY, "damage_law": "tensor"}),
     "nscb-particle": ("nscb", {"dx": 2.5e-3, "time_cap": 120.0e-6, "damage_law": "particle", "loading": "platen"}),
 }
 # checkpoints written before the change: the run of the case, stopped at its last periodic checkpoint
-CHECKPOINT_CASES = ("ucs-tensor", "ucs-particle")
+CHECKPOINT_CASES = ("ucs-particle",)
 CHECKPOINT_INTERVAL = 10.0e-6
 
 

@@ -191,7 +191,7 @@ def law_name_uses(path: Path, layer_name: str, names: set[str]) -> list[str]:
 def test_only_a_laws_own_module_names_it():
     mods, _ = graph()
     names = law_names()
-    assert {"particle", "phasefield", "residual", "tensor", "fault"} <= names
+    assert {"particle", "phasefield", "fault"} <= names
     found = []
     for name, path in mods.items():
         # the laws' own modules, and the kernel package's list of its files (named after the laws they hold)

@@ -83,7 +83,7 @@ def test_every_law_states_its_pairs_and_damage_field():
     model = builder.finalize("cpu")
     from gpdwarp import GPDSolver
 
-    for name in ("particle", "phasefield", "residual", "tensor", "fault", "none"):
+    for name in ("particle", "phasefield", "fault", "none"):
         solver = GPDSolver(model, damage=True, damage_law=name)
         state = model.state()
         solver.update_forces(state)

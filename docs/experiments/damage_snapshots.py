@@ -4,14 +4,12 @@ NOT part of the package. Runs ucs (omega 20, seed 1, dx 2 mm unless --set says o
 one law past the scene's stop, and at each time prints the platen stress, the fully damaged or
 broken share and the pieces (the run's own fragment count, and the components of the particles
 that are not fully damaged over face-neighbour pairs, as for voxels), and draws two slices of
-the prism (mid-thickness and next to a face; phase field: its damage d; particle and residual laws: failed
-or not; fault law: its crack damage d). The pair law (retired on 2026-12-23, docs/fracture.md) and the tensor law
-are drawn by this script at commit 7b80063.
+the prism (mid-thickness and next to a face; phase field: its damage d; particle law: failed or not; fault
+law: its crack damage d). The pair, residual and tensor laws, retired on 2026-12-23 (docs/fracture.md), are
+drawn by this script at commit 7b80063.
 
     .venv/bin/python docs/experiments/damage_snapshots.py phasefield --times 170,180,185,190,225 \\
         --out docs/images/damage-laws/phasefield-2ms.png
-    .venv/bin/python docs/experiments/damage_snapshots.py residual --times 124,126,129,132,135 \\
-        --out docs/images/damage-laws/residual-2ms.png
     .venv/bin/python docs/experiments/damage_snapshots.py fault --times 135,145,150,155,163 \\
         --out docs/images/damage-laws/fault-2ms.png
 """
@@ -43,7 +41,7 @@ def face_pieces(model, intact: np.ndarray) -> list[float]:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("law", choices=["particle", "phasefield", "residual", "fault"])
+    ap.add_argument("law", choices=["particle", "phasefield", "fault"])
     ap.add_argument("--times", default="170,180,185,190,225", help="times [us], comma-separated")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="ucs parameter")
     ap.add_argument("--out", type=Path, default=None, help="PNG of the slices")
@@ -103,7 +101,7 @@ def main():
                 ax[r, c].set_xticks([])
                 ax[r, c].set_yticks([])
                 ax[r, c].set_title(f"{t * 1e6:.0f} us, {stress / 1e6:.0f} MPa" if r == 0 else f"z layer {z}", fontsize=8)
-        label = {"phasefield": "damage d", "particle": "failed", "residual": "failed (frictional)",
+        label = {"phasefield": "damage d", "particle": "failed",
                  "fault": "crack damage d"}[args.law]
         fig.suptitle(f"ucs, {args.law} law: {label} (dark = 1); top row mid-thickness, bottom row next to a face",
                      fontsize=9)

@@ -1,8 +1,8 @@
 """Do the damage laws give the numbers they gave before a refactoring? (the issue "One home per damage law")
 
 Runs `make run`'s case (ucs, 2 m/s, omega 20, dx 2 mm, the particle law), the same case under every
-other law that was built before the change and is still shipped (phasefield, residual, tensor; the pair law,
-retired on 2026-12-23, is compared at commit 7b80063) and nscb's default
+other law that was built before the change and is still shipped (phasefield; the pair, residual and tensor laws,
+retired on 2026-12-23, are compared at commit 7b80063) and nscb's default
 run of the time (the particle law on the rigid head), and compares every key of each summary but the wall-clock ones with the values recorded in
 law_regression.json (written by `--record` at the commit named there; keys added since are listed,
 not compared). On the machine that
@@ -32,8 +32,6 @@ WALL_CLOCK_KEYS = ("wall_seconds", "particle_steps_per_second")
 CASES = {
     "ucs-particle": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "particle"}),
     "ucs-phasefield": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "phasefield"}),
-    "ucs-residual": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "residual"}),
-    "ucs-tensor": ("ucs", {"speed": 2.0, "omega": 20.0, "damage_law": "tensor"}),
     "nscb": ("nscb", {"damage_law": "particle", "loading": "platen"}),  # nscb's default before 2026-12-23
 }
 

@@ -51,7 +51,7 @@ SLOW = ("loading=platen", "speed=0.05", "ramp_time=100e-6", "time_cap=1.2e-3", "
 BENCH_KEY = {"particle": None, "pair": "pair_law_over_particle_law_step",
              "phasefield": "phasefield_law_over_particle_law_step", "residual": "residual_law_over_particle_law_step",
              "tensor": "tensor_law_over_particle_law_step", "fault": "fault_law_over_particle_law_step"}
-# (tensor: retired on 2026-12-23; its key reads the bench JSON of an earlier commit)
+# (residual, tensor: retired on 2026-12-23; their keys read the bench JSON of an earlier commit)
 
 
 def gpdwarp(*args: str) -> None:

@@ -13,7 +13,7 @@ from gpdwarp.core.laws.base import (
     pair_ends,
     register_law,
 )
-from gpdwarp.core.laws import particle, phasefield, residual, tensor, fault, none  # noqa: F401  (registers them)
+from gpdwarp.core.laws import particle, phasefield, fault, none  # noqa: F401  (registers them)
 
 __all__ = ["CRACK_DAMAGE", "DAMAGE_LAWS", "DEFAULT_DAMAGE_LAW", "LAWS", "DamageLaw", "law_class", "pair_ends",
            "register_law"]
