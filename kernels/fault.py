@@ -382,6 +382,15 @@ def staged_stress(stage: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, g1: float
 
 
 @wp.func
+def stage_levels(stage: int, g_first: float, stage_damage: float):
+    """(g1, g_stage) staged_stress is evaluated at: one crack, its degradation g_first and 1; from the second
+    stage on, the first crack complete (0) and the stage's 1 - its release (fault_stage_damage)."""
+    if stage == STAGE_ONE_CRACK:
+        return g_first, 1.0
+    return 0.0, 1.0 - stage_damage
+
+
+@wp.func
 def stage_release(g_old: float, g_scheduled: float, psi_leave: float, psi_onto: float):
     """The stage's g this step: the scheduled release, min(g_old, g_scheduled), where the state it releases onto
     holds no more energy than the one it leaves at this strain and these slips (stage_ends), else g_old (held
@@ -668,11 +677,8 @@ def compute_stress_fault(
         n2 = fault_normal2[i]
         slip1b_old = fault_slip1b[i]
         slip2_old = fault_slip2[i]
-        gs_old = float(1.0)
         gs_new = float(1.0)
-        if stage != STAGE_ONE_CRACK:
-            g_old = 0.0  # the first crack is complete from its second stage on
-            gs_old = 1.0 - fault_stage_damage[i]
+        g_old, gs_old = stage_levels(stage, g_old, fault_stage_damage[i])
         # friction: the slips returned at the old d
         cohesion = residual_strength * peak_shear[i]
         S1, psi1, h1, h1b, h2, o1, p1 = staged_stress(stage, Sb, psi_b, E, g_old, gs_old, n, slip_old, n2,
@@ -845,11 +851,7 @@ def energy_before_reform(
     psi = 0.5 * wp.ddot(Sb, E)
     if damage[i] != 0:
         stage = fault_stage[i]
-        g1 = 1.0 - fault_damage[i]
-        gs = float(1.0)
-        if stage != STAGE_ONE_CRACK:
-            g1 = 0.0
-            gs = 1.0 - fault_stage_damage[i]
+        g1, gs = stage_levels(stage, 1.0 - fault_damage[i], fault_stage_damage[i])
         S1, psi1, h1, h1b, h2, o1, p1 = staged_stress(stage, Sb, psi, E, g1, gs, fault_normal[i], fault_slip[i],
                                                       fault_normal2[i], fault_slip1b[i], fault_slip2[i], lame_lambda,
                                                       shear_modulus, friction, residual_strength * peak_shear[i], 0)
