@@ -441,6 +441,36 @@ def degradation_factor(threshold: float, fracture_energy: float, length: float):
     return 2.0 * fracture_energy / (wp.pi * length * wp.max(threshold, MIN_THRESHOLD))
 
 
+# the crack band (release = band): a tensile crack's traction falls linearly with its opening w from its
+# strength f at w = 0 to nothing at w_c = 2 G_I / f, the opening smeared over a band of width
+# BAND_WIDTH_RATIO dx (the particle: Bazant and Oh 1983), so that each cracked particle dissipates G_I per
+# crack area dx^2 whatever dx is (docs/fracture.md "The crack band")
+BAND_WIDTH_RATIO = 1.0
+
+
+@wp.func
+def band_opening_traction(strength: float, fracture_energy: float, modulus: float, width: float):
+    """T_c [Pa]: the crack-normal traction of the uncracked rock at which the band's crack has opened w_c =
+    2 G / f (its traction gone). modulus is the rock's P-wave modulus lambda + 2 mu (the band is held
+    laterally by its neighbours); never below the strength (a band wider than 2 E G / f^2 would snap back)."""
+    w_c = 2.0 * fracture_energy / strength
+    return wp.max(modulus * w_c / width, 1.0001 * strength)
+
+
+@wp.func
+def band_damage(peak_traction: float, strength: float, critical_traction: float):
+    """d of a band crack from the largest crack-normal traction T [Pa] its uncracked rock has read: the
+    crack's traction t = g T with g = 1 - d follows t = f (1 - w / w_c) with w = width (T - t) / modulus,
+    so t = f (T_c - T) / (T_c - f) between T = f (d = 0) and T = T_c (d = 1). d never falls as T falls
+    (the crack unloads along its secant)."""
+    if peak_traction <= strength:
+        return 0.0
+    if peak_traction >= critical_traction:
+        return 1.0
+    t = strength * (critical_traction - peak_traction) / (critical_traction - strength)
+    return 1.0 - t / peak_traction
+
+
 @wp.kernel
 def solve_cohesive_damage(
     particle_offset: int,
@@ -547,6 +577,7 @@ def compute_stress_fault(
     obscure: int,
     obscured: wp.array[float],
     cohesive: int,
+    band: int,
     fracture_energy: float,
     shear_fracture_energy: float,
     length: float,
@@ -588,6 +619,7 @@ def compute_stress_fault(
     fault_open2: wp.array[wp.int32],
     released: wp.array[wp.int32],
     reform_out: wp.array[float],
+    release_count: wp.array[wp.int32],
 ):
     """Stress of the fault law (module docstring): intact particles elastic with the Hoek-Brown check on
     their stress; cracked ones the split on their plane, the slip returned and d released at this step's
@@ -655,6 +687,12 @@ def compute_stress_fault(
                         y0 = 0.5 * excess * excess / shear_modulus
                     threshold[i] = wp.max(y0, MIN_THRESHOLD)
                     driving[i] = threshold[i]
+                if band != 0 and mode == FAULT_TENSILE:
+                    # the band's strength: the crack-normal tension it failed at, never below the particle's
+                    # tensile strength; and the largest crack-normal tension read so far
+                    tn0 = wp.dot(Sb * n, n)
+                    threshold[i] = wp.max(tn0, tensile_ratio * particle_sigma_c[i])
+                    driving[i] = tn0
                 if obscure != 0:
                     obscured[i] = wp.min(obscured[i], time)
     damage_out[i] = d_code
@@ -694,7 +732,15 @@ def compute_stress_fault(
         if cohesive != 0:
             d_new = fault_damage[i]
         elif stepping != 0:
-            d_new = wp.max(d_old, release_damage(time, t_fail, release_time))
+            if band != 0 and d_code == FAULT_TENSILE:
+                # the crack band: d from the largest crack-normal tension of the uncracked rock (band_damage)
+                driving[i] = wp.max(driving[i], wp.dot(Sb * n, n))
+                f = threshold[i]
+                t_c = band_opening_traction(f, fracture_energy, lame_lambda + 2.0 * shear_modulus,
+                                            BAND_WIDTH_RATIO * dx)
+                d_new = wp.max(d_old, band_damage(driving[i], f, t_c))
+            else:
+                d_new = wp.max(d_old, release_damage(time, t_fail, release_time))
         g_new = cohesive_degradation(d_new, M)
         S3 = Sb
         psi3 = psi_b
@@ -745,6 +791,7 @@ def compute_stress_fault(
                 # the plane dissipated, and from the next step it leaves every sum (the neighbours' pairs
                 # across it cut and their corrections re-formed, kernels/correction.py)
                 released[i] = 1
+                wp.atomic_add(release_count, 0, 1)
                 dissipated += (psi3 - 0.5 * wp.ddot(S3, E - E_last)) * V
                 S = wp.mat33(0.0)
                 psi = 0.0
@@ -752,7 +799,11 @@ def compute_stress_fault(
                 for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
                     particle_dirty[neighbour_indices[k]] = 1
         # the next failure (from the next step on): a complete stage whose stress meets the criterion again
-        if stepping != 0 and max_cracks >= 2 and stage < last_stage:
+        # (not a crack released in this pass: it is a free surface from now on)
+        just_released = int(0)
+        if release_open != 0:
+            just_released = released[i]
+        if stepping != 0 and max_cracks >= 2 and stage < last_stage and just_released == 0:
             complete = gs_new <= 0.0
             if stage == STAGE_ONE_CRACK:
                 complete = d_new >= 1.0 or (cohesive != 0 and d_new >= CRACK_COMPLETE)
@@ -775,8 +826,8 @@ def compute_stress_fault(
                     fault_normal2[i] = n_new
                     fault_slip1b[i] = s_new
                     fault_slip2[i] = wp.vec3(0.0)
-    if release_open != 0 and stepping != 0 and energy_before[i] >= 0.0:
-        # this step re-formed the correction (a neighbour released): the change at fixed displacement
+    if release_open != 0 and energy_before[i] >= 0.0:
+        # the correction was re-formed (a neighbour released, FaultLaw.end_step): the change at fixed displacement
         reform_out[i] = reform_out[i] + psi_reference * V - energy_before[i]
     damage_dissipation_out[i] = dissipated
     stress[i] = cauchy_stress(F, S)
@@ -793,7 +844,8 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
         inputs=[*kept_law_inputs(model, solver, state_in, state_out), mat.shear_modulus, mat.hb_m, mat.hb_s,
                 law.friction, law.plane_angle, mat.tensile_strength_ratio, MODE_RULES.index(law.mode_rule),
                 law.release_time, model.particle_reference_position, model.dx,
-                int(law.obscuration_speed > 0.0), law.fault_obscured, int(law.cohesive), mat.fracture_energy,
+                int(law.obscuration_speed > 0.0), law.fault_obscured, int(law.cohesive), int(law.band),
+                mat.fracture_energy,
                 mat.shear_fracture_energy, law.phase_length, law.fault_damage_previous,
                 2 if law.cut_over_cracks else int(law.discrete_bands or law.release_open),
                 law.residual_strength, int(law.max_cracks),
@@ -803,7 +855,7 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
                  law.fault_open, law.friction_work, law.fault_last_strain, law.fault_driving, law.fault_threshold,
                  law.fault_peak_shear, solver.particle_dirty, solver.damage_counter, law.fault_stage,
                  law.fault_stage_time, law.fault_stage_damage, law.fault_normal2, law.fault_slip1b, law.fault_slip2,
-                 law.fault_open2, law.fault_released, state_out.particle_reform_energy],
+                 law.fault_open2, law.fault_released, state_out.particle_reform_energy, law.release_count],
     )
 
 
@@ -857,6 +909,13 @@ def energy_before_reform(
                                                       shear_modulus, friction, residual_strength * peak_shear[i], 0)
         psi = psi1
     energy[i] = psi * particle_volume[i]
+
+
+@wp.kernel
+def add_force_change(after: wp.array[wp.vec3], before: wp.array[wp.vec3], force: wp.array[wp.vec3]):
+    """force += after - before: the continuum's forces re-evaluated, the others (contacts, bar ends) kept."""
+    i = wp.tid()
+    force[i] = force[i] + after[i] - before[i]
 
 
 @wp.kernel
@@ -950,6 +1009,22 @@ def evaluate_staged_stress(
     slip2_out[i] = s2
     open1_out[i] = o1
     open2_out[i] = o2
+
+
+@wp.kernel
+def evaluate_band_damage(
+    peak_traction: wp.array[float],
+    strength: float,
+    fracture_energy: float,
+    modulus: float,
+    width: float,
+    # outputs
+    damage: wp.array[float],
+):
+    """band_damage over an array of largest crack-normal tensions [Pa] (used by tests)."""
+    i = wp.tid()
+    damage[i] = band_damage(peak_traction[i], strength,
+                            band_opening_traction(strength, fracture_energy, modulus, width))
 
 
 @wp.kernel

@@ -574,3 +574,121 @@ def test_a_released_open_crack_is_a_free_surface_its_neighbours_do_not_read():
           f"(beside the layer {beside_kept / 1e6:.3g} MPa); the layer's {layer_free:.3g} / {layer_kept / 1e6:.3g} MPa")
     assert free < 1.0e-6 * E and layer_free == 0.0
     assert beside_kept > 10.0 * MAT.uniaxial_tensile_strength
+
+
+# ---------------------------------------------------------------- the crack band (release = band)
+
+def band_law(peaks, strength, width):
+    """(d, t, w) of band cracks whose uncracked rock has read the crack-normal tensions `peaks` [Pa]:
+    the damage, the traction t = (1 - d) T across the crack and the opening w = width (T - t) / M."""
+    M = LAM + 2.0 * MU
+    T = np.asarray(peaks, np.float64)
+    d = wp.zeros(len(T), dtype=float, device="cpu")
+    wp.launch(fk.evaluate_band_damage, dim=len(T),
+              inputs=[wp.array(T.astype(np.float32), dtype=float, device="cpu"), strength, MAT.fracture_energy, M, width],
+              outputs=[d], device="cpu")
+    d = d.numpy().astype(np.float64)
+    t = (1.0 - d) * T
+    return d, t, width * (T - t) / M
+
+
+def test_the_crack_band_softens_linearly_with_its_opening_and_dissipates_g_i_per_crack_area():
+    """release = band: a tensile crack's traction falls linearly with its opening, t = f (1 - w / w_c),
+    from its strength f at w = 0 to nothing at w_c = 2 G_I / f, the opening smeared over the band's width
+    h (Bazant and Oh 1983). So the work of separation, the area under t(w), is G_I per crack area, and a
+    particle of the band dissipates G_I dx^2 whatever dx is. Asserted for h = 1 and 2.5 mm and f = the
+    uniaxial tensile strength: t(w) on the line to 1e-5 of f (float32 d at T up to 1000 f), the area under it
+    (trapezoids, exact on a line) G_I to 1e-4, d never falling as T rises, d = 1 from T_c on."""
+    f = MAT.uniaxial_tensile_strength
+    w_c = 2.0 * MAT.fracture_energy / f
+    for h in (1.0e-3, 2.5e-3):
+        T_c = (LAM + 2.0 * MU) * w_c / h
+        peaks = np.concatenate([np.linspace(0.5 * f, f, 50), np.linspace(f, T_c, 2001), [1.5 * T_c]])
+        d, t, w = band_law(peaks, f, h)
+        line = peaks >= f
+        print(f"h {h * 1e3:.1f} mm: w_c {w_c * 1e6:.1f} um, T_c / f {T_c / f:.0f}, "
+              f"largest |t - f (1 - w / w_c)| / f {np.abs(t - f * (1.0 - w / w_c))[line].max() / f:.1e}")
+        assert np.all(d[peaks <= f] == 0.0) and d[-2] == 1.0 and d[-1] == 1.0
+        assert np.all(np.diff(d) >= 0.0)
+        assert np.abs(t - f * np.clip(1.0 - w / w_c, 0.0, 1.0))[line].max() < EPS * f
+        k = (peaks >= f) & (peaks <= T_c)
+        work = np.sum(0.5 * (t[k][1:] + t[k][:-1]) * np.diff(w[k]))
+        assert abs(work / MAT.fracture_energy - 1.0) < 1.0e-4
+
+
+def test_a_notched_bar_breaks_along_its_notch_under_the_crack_band_and_spends_g_i_per_cracked_particle():
+    """The notched bar of gpdwarp.studies.verification pulled apart (500 us) under release = band:
+    measured 85 particles fully cracked (d >= 0.95), all tensile and within 1.5 dx of the notch plane
+    (2.3 layers of the 37.5-particle ligament: on this lattice the band localises over two to three
+    particles, each reading its neighbours' opening), pieces of 45.5% and 40.5%, and a damage dissipation
+    of 2.70e-2 J: 1.14 G_I per cracked particle's dx^2 (route (a), the linear release, spends 0.06 G_I
+    per ligament area here: no fracture energy). Asserted: the cracked particles tensile within 2 dx of the
+    plane, 2 pieces of 35-50%, and the dissipation per cracked particle's dx^2 between G_I (each complete
+    band crack has spent its G_I dx^2, test above) and 1.3 G_I (the partly softened particles beside it
+    add the rest: 14% measured)."""
+    from gpdwarp.parts.fragments import SeparatedPieceCounter
+    from gpdwarp.studies.verification import notched_bar
+
+    r = notched_bar(damage_law="fault", law_options={"release": "band"})
+    model, solver, state, X = r["model"], r["solver"], r["state"], r["reference_positions"]
+    host = fault_host(solver, state)
+    crack = host["fault_damage"] >= 0.95
+    pieces = SeparatedPieceCounter(model)(solver.law.pair_state(model, host)[0])
+    spent = r["dissipated"] / (crack.sum() * model.dx**2 * MAT.fracture_energy)
+    print(f"cracked {crack.sum()}, within 1.5 dx {np.count_nonzero(np.abs(X[crack, 0] - 0.030) <= 1.5 * model.dx)}, "
+          f"pieces {np.round(pieces['shares'], 3).tolist()}, dissipated {r['dissipated']:.3e} J = {spent:.2f} G_I "
+          f"per cracked particle's dx^2")
+    assert crack.any() and np.abs(X[crack, 0] - 0.030).max() <= 2.0 * model.dx
+    assert np.all(host["particle_damage"][crack] == 1)
+    assert pieces["5pct"] == 2 and all(0.35 < x < 0.5 for x in pieces["shares"][:2])
+    assert 1.0 <= spent <= 1.3
+
+
+def flying_halves(steps=40, speed=1.0):
+    """A 12 x 6 x 6 mm block at dx 1 mm, a layer at x = 5.5 mm just cracked in tension (normal x, d = 0,
+    the linear release over one crossing), the halves flying apart at `speed` [m/s] (v_x = speed tanh((x -
+    6 mm) / 2 mm)): the layer releases after about 12 steps and leaves the sums (release_open). Returns the
+    largest |K + U + D - R - E0| / E0 over the steps (K kinetic, U strain, D damage, viscous and hourglass
+    dissipation, R re-forming energy, E0 the initial kinetic energy) and the releases."""
+    from helpers import block
+
+    dx = 1.0e-3
+    model, solver = block((0.012, 0.006, 0.006), dx, "cpu", damage=True, damage_law="fault", release_open=True)
+    X = model.reference_positions_host.astype(np.float64)
+    a, b = model.state(), model.state()
+    layer = np.flatnonzero(np.abs(X[:, 0] - 0.0055) < 0.25 * dx)
+    solver.law.set_cracks(a, layer, (1.0, 0.0, 0.0), 0.0)
+    code = a.particle_damage.numpy().copy()
+    code[layer] = int(fk.FAULT_TENSILE)
+    a.particle_damage.assign(code)
+    solver.reset_caches(a)
+    v = np.zeros_like(X)
+    v[:, 0] = speed * np.tanh((X[:, 0] - 0.006) / 0.002)
+    a.particle_velocity.assign(v.astype(np.float32))
+    dt = 0.5 * solver.stable_time_step()
+    solver.update_forces(a)
+    m = model.particle_mass.numpy().astype(np.float64)
+    E0 = 0.5 * np.sum(m * (v * v).sum(1))
+    worst, dissipated = 0.0, 0.0
+    for _ in range(steps):
+        solver.step(a, b, dt)
+        a, b = b, a
+        vv = a.particle_velocity.numpy().astype(np.float64)
+        dissipated -= dt * float(np.sum(solver.particle_hourglass_power.numpy() + solver.particle_viscous_power.numpy(),
+                                        dtype=np.float64))
+        total = (0.5 * np.sum(m * (vv * vv).sum(1)) + np.sum(a.particle_strain_energy.numpy(), dtype=np.float64)
+                 + np.sum(a.particle_damage_dissipation.numpy(), dtype=np.float64) + dissipated
+                 - np.sum(a.particle_reform_energy.numpy(), dtype=np.float64))
+        worst = max(worst, abs(total - E0) / E0)
+    return worst, int(solver.law.fault_released.numpy().sum())
+
+
+def test_a_released_crack_leaves_the_sums_between_steps_and_the_ledger_stays_closed():
+    """FaultLaw.end_step: the cracks released in a step leave the sums at its end, at fixed displacement
+    and velocity, and the next kick reads the re-formed forces. Two halves flying apart across a layer
+    that releases: the energy stays within 0.1% of the initial kinetic energy (the
+    explicit scheme's own error over 40 steps, 0.07% measured; re-formed between the drift and the second
+    kick, as before, the kicks around the re-form read the old and the new forces: 0.75% measured)."""
+    worst, released = flying_halves()
+    print(f"released {released}, largest ledger error {worst:.3%} of the initial kinetic energy")
+    assert released >= 36 and worst < 1.0e-3

@@ -200,6 +200,7 @@ class GPDSolver:
         state_out.time = t_new
         state_out.step = state_in.step + 1
         state_out.force_valid = True
+        self.law.end_step(self, state_out)
 
     def reset_caches(self, state: State) -> None:
         """After loading a state (restart): cut pairs, correction matrices and contact activity from its damage."""

@@ -50,9 +50,10 @@ def fault_law_params() -> dict:
     """A scene's parameters that are options of the fault law (gpdwarp/core/laws/fault.py): `release`,
     `discrete_bands` and `release_open`."""
     return {
-        "release": Param(None, "", "fault law: how a crack takes its cohesion, linear over release_time or "
-                         "cohesive (Wu's phase field, G_I / G_II); none = linear (docs/fracture.md)", kind=str,
-                         choices=("linear", "cohesive"), optional=True),
+        "release": Param(None, "", "fault law: how a crack takes its cohesion, linear over release_time, "
+                         "cohesive (Wu's phase field, G_I / G_II) or band (a tensile crack by its opening, G_I per "
+                         "crack area over one particle; a shear crack linear); none = the law's own (docs/fracture.md)",
+                         kind=str, choices=("linear", "cohesive", "band"), optional=True),
         "discrete_bands": Param(False, "", "fault law: pairs between two complete cracks become frictional "
                                 "contacts (docs/fracture.md)", kind=bool),
         "release_open": Param(None, "", "fault law: a complete open tensile crack is released as the particle "

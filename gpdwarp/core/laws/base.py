@@ -131,6 +131,11 @@ class DamageLaw:
         """The law's own forces, added to state.particle_force after the continuum's (the fault law's band
         contacts); dt = 0 at a given state (no history advanced). Default: none."""
 
+    def end_step(self, solver, state) -> None:
+        """After the step's second kick (state complete at its time): what the law changes between steps
+        at fixed displacement and velocity, with the forces of the next step's first kick re-evaluated
+        to match (the fault law's releases). Default: nothing."""
+
     def reset(self, solver, state) -> None:
         """After a state was loaded (restart): rebuild what derives from it (the solver has reset its own)."""
 

@@ -18,12 +18,14 @@ correction matrices stay the intact ones.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import warp as wp
 
 from gpdwarp.core.laws.base import CRACK_DAMAGE, DamageLaw, pair_ends, register_law
 from gpdwarp.kernels import correction as correction_kernels
+from gpdwarp.kernels import forces as force_kernels
 from gpdwarp.kernels import fault as fault_kernels
 from gpdwarp.kernels.material import RESIDUAL_FRICTION
 
@@ -34,8 +36,10 @@ from gpdwarp.kernels.material import RESIDUAL_FRICTION
 # one crossing cascaded and locked (docs/fracture.md); with the second crack it loses its capacity cleanly.
 # docs/fracture.md "The second crack and the release" has both measured.
 RELEASE_CROSSINGS = 1.0
-# how a crack takes its cohesion: linear over release_time (route (a)) or by the cohesive phase field (route (b))
-RELEASES = ("linear", "cohesive")
+# how a crack takes its cohesion: linear over release_time (route (a)), by the cohesive phase field (route (b)),
+# or (band) a tensile crack by its opening, dissipating G_I per crack area over a band of one particle
+# (Bazant and Oh 1983), a shear crack linearly over release_time as route (a)
+RELEASES = ("linear", "cohesive", "band")
 # route (b)'s phase-field length in dx (the phase field law's, gpdwarp/core/laws/phasefield.py)
 PHASE_FIELD_LENGTH_RATIO = 1.0
 # the cracks drawn as crack faces (crack_points) from this damage on: the paper's reading of its pictures
@@ -74,14 +78,14 @@ class FaultLaw(DamageLaw):
         # (traction free, out of every sum, its neighbours' pairs across it cut and corrections re-formed);
         # by default under the linear release without cut_over_cracks or discrete_bands (docs/fracture.md)
         if self.release_open is None:
-            self.release_open = self.release == "linear" and not (self.cut_over_cracks or self.discrete_bands)
+            self.release_open = self.release in ("linear", "band") and not (self.cut_over_cracks or self.discrete_bands)
         self.release_open = bool(self.release_open)
         self.releases_particles = self.cut_over_cracks or self.discrete_bands or self.release_open
         if self.release_open and (self.cut_over_cracks or self.discrete_bands):
             raise ValueError("release_open is not accepted with cut_over_cracks or discrete_bands: "
                              "release_open cuts the pairs across a released crack itself")
-        if self.release_open and self.release != "linear":
-            raise ValueError(f"release_open is not accepted with release = {self.release!r}: only with linear")
+        if self.release_open and self.release == "cohesive":
+            raise ValueError(f"release_open is not accepted with release = {self.release!r}: only with linear or band")
         if self.cut_over_cracks and self.discrete_bands:
             raise ValueError("cut_over_cracks and discrete_bands are two ways to cut the pairs at a crack: "
                              "choose one (cut_over_cracks re-forms the correction, discrete_bands keeps it)")
@@ -132,6 +136,10 @@ class FaultLaw(DamageLaw):
         k = n if self.cohesive else 1
         self.fault_damage_previous = wp.zeros(k, dtype=float, device=d)
         self.fault_damage_scratch = wp.zeros(k, dtype=float, device=d)
+        # release = band: a tensile crack's strength f [Pa] (fault_threshold) and the largest crack-normal
+        # tension its uncracked rock has read [Pa] (fault_driving), from which its d follows (kernels/fault.py)
+        self.band = self.release == "band"
+        k = n if (self.cohesive or self.band) else 1
         self.fault_driving = wp.zeros(k, dtype=float, device=d)
         self.fault_threshold = wp.zeros(k, dtype=float, device=d)
         # obscuration (Denoual and Hild 2000): the time [s] the nearest crack's zone reaches each particle,
@@ -150,6 +158,12 @@ class FaultLaw(DamageLaw):
         k = n if self.release_open else 1
         self.fault_released = wp.zeros(k, dtype=wp.int32, device=d)
         self.energy_before_reform = wp.full(k, -1.0, dtype=float, device=d)
+        # the releases so far (a device counter) and the count end_step has re-formed for; the continuum's
+        # forces before and after a re-form (end_step)
+        self.release_count = wp.zeros(1, dtype=wp.int32, device=d)
+        self.releases_reformed = 0
+        self.force_before_reform = wp.zeros(k, dtype=wp.vec3, device=d)
+        self.force_after_reform = wp.zeros(k, dtype=wp.vec3, device=d)
 
     def step(self, solver, state_in, state_out, time, dt):
         solver.ensure_correction()
@@ -171,11 +185,41 @@ class FaultLaw(DamageLaw):
             fault_kernels.launch_cohesive_damage(solver.model, solver, state_in, self, dt)
         fault_kernels.launch_stress_fault(solver.model, solver, self, state_in, state_out, time)
 
+    def end_step(self, solver, state):
+        """release_open: the cracks released in this step leave the sums now, at the step's end, at fixed
+        displacement and velocity, and the next step's first kick uses the forces of the re-formed state.
+        Re-formed at the next step's stress pass instead (between its drift and its second kick), the
+        energy the re-forming changes is booked at the drift's end while the kicks around it read the old
+        and the new forces: an error of dt/2 v . (F_new - F_old) per re-form, which the crack band's
+        releases (each at an opening of tens of microns its neighbours read) drove to -4.9% of the slow
+        NSCB's ledger. The counter's read is a device sync on a GPU, once a step."""
+        if not self.release_open:
+            return
+        count = int(self.release_count.numpy()[0])
+        if count == self.releases_reformed:
+            return
+        self.releases_reformed = count
+        model = solver.model
+        force_kernels.launch_forces(model, solver, state, self.force_before_reform)
+        fault_kernels.launch_releases(model, solver, self, state, state)
+        correction_kernels.launch_correction(model, solver)
+        before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
+                                 particle_damage_time=wp.clone(state.particle_damage_time),
+                                 particle_damage_dissipation=wp.clone(state.particle_damage_dissipation),
+                                 particle_reform_energy=wp.clone(state.particle_reform_energy))
+        fault_kernels.launch_stress_fault(model, solver, self, before, state, state.time, stepping=False)
+        force_kernels.launch_forces(model, solver, state, self.force_after_reform)
+        wp.launch(fault_kernels.add_force_change, dim=model.particle_count,
+                  inputs=[self.force_after_reform, self.force_before_reform], outputs=[state.particle_force],
+                  device=model.device)
+
     def add_forces(self, solver, state, dt):
         if self.discrete_bands:
             fault_kernels.launch_band_contact(solver.model, solver, self, state, dt)
 
     def reset(self, solver, state):
+        # the releases of a loaded state were re-formed before it was saved
+        self.releases_reformed = int(self.release_count.numpy()[0])
         if self.release_open:
             # the interaction factors from the released particles (the correction re-cuts the pairs across them)
             wp.launch(fault_kernels.apply_releases, dim=solver.model.particle_count, inputs=[self.fault_released],
