@@ -72,6 +72,7 @@ def compute_correction(
     neighbour_indices: wp.array[wp.int32],
     pair_gradient: wp.array[wp.vec3],
     particle_interaction: wp.array[float],
+    particle_cuts: wp.array[wp.int32],
     eigenvalue_floor: float,
     # outputs
     particle_dirty: wp.array[wp.int32],
@@ -87,7 +88,9 @@ def compute_correction(
     keeps the right angles of the lattice, pairs running alongside a crack, bonded): the crack
     that j stands for lies across the pair. Without this, pairs reaching
     over a one-particle damaged band would read the crack's opening as strain of the intact
-    particles on either side, fail them, and widen the band without end.
+    particles on either side, fail them, and widen the band without end. A particle with
+    particle_cuts = 1 (the fault law's band crack, from its onset) cuts the pairs across it the same
+    way while it stays in the sums: its neighbours read its own displacement, not the opening across it.
     """
     i = wp.tid()
     if particle_dirty[i] == 0:
@@ -101,7 +104,8 @@ def compute_correction(
     xi = reference_position[i]
     released = int(0)
     for q in range(start, end):
-        if particle_interaction[neighbour_indices[q]] <= 0.0:
+        j = neighbour_indices[q]
+        if particle_interaction[j] <= 0.0 or particle_cuts[j] != 0:
             released += 1
     for k in range(start, end):
         if released == 0:
@@ -111,7 +115,7 @@ def compute_correction(
         xk = reference_position[neighbour_indices[k]]
         for q in range(start, end):
             j = neighbour_indices[q]
-            if q != k and particle_interaction[j] <= 0.0:
+            if q != k and (particle_interaction[j] <= 0.0 or particle_cuts[j] != 0):
                 if across(xi, xk, reference_position[j]):
                     pair_broken[k] = wp.uint8(1)
                     break
@@ -151,6 +155,7 @@ def launch_correction(model, solver):
             model.neighbour_indices,
             model.pair_gradient,
             solver.particle_interaction,
+            solver.particle_cuts,
             CORRECTION_EIGENVALUE_FLOOR,
         ],
         outputs=[solver.particle_dirty, solver.pair_broken, solver.particle_correction],

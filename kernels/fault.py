@@ -620,6 +620,7 @@ def compute_stress_fault(
     released: wp.array[wp.int32],
     reform_out: wp.array[float],
     release_count: wp.array[wp.int32],
+    particle_cuts: wp.array[wp.int32],
 ):
     """Stress of the fault law (module docstring): intact particles elastic with the Hoek-Brown check on
     their stress; cracked ones the split on their plane, the slip returned and d released at this step's
@@ -693,6 +694,13 @@ def compute_stress_fault(
                     tn0 = wp.dot(Sb * n, n)
                     threshold[i] = wp.max(tn0, tensile_ratio * particle_sigma_c[i])
                     driving[i] = tn0
+                    # from its onset the band crack cuts its neighbours' pairs across it (re-formed at the
+                    # step's end, FaultLaw.end_step): they read its displacement, not the opening across it
+                    particle_cuts[i] = 1
+                    particle_dirty[i] = 1
+                    for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+                        particle_dirty[neighbour_indices[k]] = 1
+                    wp.atomic_add(release_count, 0, 1)
                 if obscure != 0:
                     obscured[i] = wp.min(obscured[i], time)
     damage_out[i] = d_code
@@ -855,7 +863,8 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
                  law.fault_open, law.friction_work, law.fault_last_strain, law.fault_driving, law.fault_threshold,
                  law.fault_peak_shear, solver.particle_dirty, solver.damage_counter, law.fault_stage,
                  law.fault_stage_time, law.fault_stage_damage, law.fault_normal2, law.fault_slip1b, law.fault_slip2,
-                 law.fault_open2, law.fault_released, state_out.particle_reform_energy, law.release_count],
+                 law.fault_open2, law.fault_released, state_out.particle_reform_energy, law.release_count,
+                 solver.particle_cuts],
     )
 
 
@@ -912,10 +921,11 @@ def energy_before_reform(
 
 
 @wp.kernel
-def add_force_change(after: wp.array[wp.vec3], before: wp.array[wp.vec3], force: wp.array[wp.vec3]):
-    """force += after - before: the continuum's forces re-evaluated, the others (contacts, bar ends) kept."""
+def add_forces_scaled(part: wp.array[wp.vec3], scale: float, force: wp.array[wp.vec3]):
+    """force += scale part: the continuum's forces taken out (-1) and put back re-evaluated (+1), the
+    others (contacts, bar ends) kept."""
     i = wp.tid()
-    force[i] = force[i] + after[i] - before[i]
+    force[i] = force[i] + scale * part[i]
 
 
 @wp.kernel

@@ -692,3 +692,34 @@ def test_a_released_crack_leaves_the_sums_between_steps_and_the_ledger_stays_clo
     worst, released = flying_halves()
     print(f"released {released}, largest ledger error {worst:.3%} of the initial kinetic energy")
     assert released >= 36 and worst < 1.0e-3
+
+
+def test_a_band_crack_cuts_the_pairs_across_it_from_its_onset_and_keeps_its_own():
+    """release = band: from its onset a tensile band crack cuts its neighbours' pairs across it (the
+    Gabriel test of kernels/correction.py, as a released crack does) while it stays in the sums, so they
+    read its displacement and not the opening across it; its own pairs stay. One such crack at the centre
+    of a 9 mm cube (dx 1 mm): the pairs cut are exactly those that see it under an obtuse angle (the test
+    in numpy, float64, the kernel's 1% margin), none of its own, and the others are kept."""
+    from helpers import block
+    from gpdwarp.kernels import correction as correction_kernels
+
+    dx = 1.0e-3
+    model, solver = block((0.009, 0.009, 0.009), dx, "cpu", damage=True, damage_law="fault", release="band")
+    X = model.reference_positions_host.astype(np.float64)
+    j = int(np.argmin(np.linalg.norm(X - X.mean(axis=0), axis=1)))
+    cuts = np.zeros(model.particle_count, np.int32)
+    cuts[j] = 1
+    solver.particle_cuts.assign(cuts)
+    solver.particle_dirty.fill_(1)
+    correction_kernels.launch_correction(model, solver)
+    offsets, indices = model.neighbour_offsets.numpy(), model.neighbour_indices.numpy()
+    owner = np.repeat(np.arange(model.particle_count), np.diff(offsets))
+    broken = solver.pair_broken.numpy()[: len(indices)] != 0
+    a, b = X[owner] - X[j], X[indices] - X[j]
+    neighbours = set(indices[offsets[j]:offsets[j + 1]].tolist())
+    near = np.array([o in neighbours and k in neighbours for o, k in zip(owner, indices)])
+    obtuse = near & (np.einsum("pi,pi->p", a, b) < -0.01 * np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    own = (owner == j) | (indices == j)
+    print(f"pairs cut {broken.sum()}, seeing the crack under an obtuse angle {obtuse.sum()}, its own cut {broken[own].sum()}")
+    assert obtuse.sum() > 0 and np.array_equal(broken, obtuse)
+    assert not broken[own].any()

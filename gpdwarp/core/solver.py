@@ -102,6 +102,9 @@ class GPDSolver:
         # pairs cut by released particles (kernels/correction.py); a function of the damage
         # history, rebuilt from it on restart
         self.pair_broken = wp.zeros(max(model.pair_count, 1), dtype=wp.uint8, device=d)
+        # particles that cut the pairs across them while still in the sums (the fault law's band cracks,
+        # kernels/correction.py): zeros unless the law sets them
+        self.particle_cuts = wp.zeros(n, dtype=wp.int32, device=d)
         self.damage_counter = wp.zeros(1, dtype=wp.int32, device=d)
         self._correction_formed = False
         self.law = law_cls(self, **{k: v for k, v in law_options.items()

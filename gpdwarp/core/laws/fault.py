@@ -84,6 +84,9 @@ class FaultLaw(DamageLaw):
         if self.release_open and (self.cut_over_cracks or self.discrete_bands):
             raise ValueError("release_open is not accepted with cut_over_cracks or discrete_bands: "
                              "release_open cuts the pairs across a released crack itself")
+        if self.release == "band" and not self.release_open:
+            raise ValueError("release = 'band' needs release_open: a band crack cuts the pairs across it from "
+                             "its onset and leaves the sums once complete (docs/fracture.md)")
         if self.release_open and self.release == "cohesive":
             raise ValueError(f"release_open is not accepted with release = {self.release!r}: only with linear or band")
         if self.cut_over_cracks and self.discrete_bands:
@@ -158,12 +161,11 @@ class FaultLaw(DamageLaw):
         k = n if self.release_open else 1
         self.fault_released = wp.zeros(k, dtype=wp.int32, device=d)
         self.energy_before_reform = wp.full(k, -1.0, dtype=float, device=d)
-        # the releases so far (a device counter) and the count end_step has re-formed for; the continuum's
-        # forces before and after a re-form (end_step)
+        # the releases (and band onsets) so far, a device counter, and the count end_step has re-formed for;
+        # the continuum's forces around a re-form (end_step)
         self.release_count = wp.zeros(1, dtype=wp.int32, device=d)
         self.releases_reformed = 0
-        self.force_before_reform = wp.zeros(k, dtype=wp.vec3, device=d)
-        self.force_after_reform = wp.zeros(k, dtype=wp.vec3, device=d)
+        self.reform_forces = wp.zeros(k, dtype=wp.vec3, device=d)
 
     def step(self, solver, state_in, state_out, time, dt):
         solver.ensure_correction()
@@ -200,7 +202,10 @@ class FaultLaw(DamageLaw):
             return
         self.releases_reformed = count
         model = solver.model
-        force_kernels.launch_forces(model, solver, state, self.force_before_reform)
+        # the continuum's forces out, the re-form, the re-formed forces in
+        force_kernels.launch_forces(model, solver, state, self.reform_forces)
+        wp.launch(fault_kernels.add_forces_scaled, dim=model.particle_count, inputs=[self.reform_forces, -1.0],
+                  outputs=[state.particle_force], device=model.device)
         fault_kernels.launch_releases(model, solver, self, state, state)
         correction_kernels.launch_correction(model, solver)
         before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
@@ -208,10 +213,9 @@ class FaultLaw(DamageLaw):
                                  particle_damage_dissipation=wp.clone(state.particle_damage_dissipation),
                                  particle_reform_energy=wp.clone(state.particle_reform_energy))
         fault_kernels.launch_stress_fault(model, solver, self, before, state, state.time, stepping=False)
-        force_kernels.launch_forces(model, solver, state, self.force_after_reform)
-        wp.launch(fault_kernels.add_force_change, dim=model.particle_count,
-                  inputs=[self.force_after_reform, self.force_before_reform], outputs=[state.particle_force],
-                  device=model.device)
+        force_kernels.launch_forces(model, solver, state, self.reform_forces)
+        wp.launch(fault_kernels.add_forces_scaled, dim=model.particle_count, inputs=[self.reform_forces, 1.0],
+                  outputs=[state.particle_force], device=model.device)
 
     def add_forces(self, solver, state, dt):
         if self.discrete_bands:
