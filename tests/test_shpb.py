@@ -166,11 +166,12 @@ def test_nscb_between_bars_splits_into_two_halves_by_one_crack(law, options):
     2 dx of the notch tip, and the failures of the first 2 us within 3 dx of it all tensile (a mode I
     crack: the notch tip is in tension, sigma_3 < 0 with sigma_1 small, Griffith's tensile regime); exactly two
     fragments, each at least 40% of the disc (measured, particle: 44%, 44% at 1.5 mm, 45%, 45% at 1 mm;
-    fault: 46.3%, 46.3% at 1.5 mm, 47.7%, 47.7% at 1 mm; the rest is the crack and a fan under the head) and
-    under 10% of the particles damaged (measured, particle 7.1%, 5.0% at 1 mm; fault 8.4%, 4.9% at 1 mm;
+    fault: 47.3%, 46.7% at 1.5 mm, 47.7%, 47.7% at 1 mm before the releases between steps; the rest is the crack and a fan under the head) and
+    under 10% of the particles damaged (measured, particle 7.1%, 5.0% at 1 mm; fault 7.3%, 4.9% at 1 mm;
     the rigid head damages 39%, docs/nscb.md); every sampled crack speed below c_R (measured 838 m/s at
     most, 931 at 1 mm); the ledger within 2% (measured, particle +0.25 to +1.72%, +0.17 to +1.26% at
-    1 mm; fault -1.78 to +0.59%, +0.12 to +0.44% at 1 mm: the project's bound on every run; 12 of 12 first
+    1 mm; fault -0.15 to +0.59%, -1.78 before the releases between steps, FaultLaw.end_step, +0.12 to +0.44%
+    at 1 mm: the project's bound on every run; 12 of 12 first
     failures tensile under either law); K_Id from the 1-wave peak positive and
     the 1-wave peak after the crack's start."""
     from gpdwarp.core.material import Material
