@@ -8,6 +8,8 @@ neighbours'); its stress is g(d) S_rock + (1 - g(d)) S_crack, the crack open (no
 the stress along it kept) or closed (the compression across it kept, the shear on it capped at
 mu_r p_N, the slip kept per particle). d rises from 0 to 1 over `release_time` after onset (route (a)
 of the issue "Faults that slide": elastic-brittle as the paper's law, the release taking its time).
+Under `release = band` a tensile crack's d follows its opening instead (a crack band spending G_I per crack
+area, cutting its neighbours' pairs across it from its onset; docs/fracture.md, the fault law, item 8).
 A complete crack whose split stress meets the criterion again takes a second crack on another plane,
 and a third failure makes the particle a granular point carrying its pressure only (`max_cracks`,
 `granular`; kernels/fault.py, "A second crack").
