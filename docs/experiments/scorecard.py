@@ -88,6 +88,20 @@ def summaries(folder: Path) -> list[tuple[dict, dict]]:
     return out
 
 
+def reformed_shares(d: Path) -> list[tuple[float, str]]:
+    """(re-formed energy / external work at the end, run) of every run under d with a history."""
+    out = []
+    for h in sorted(d.glob("**/history.csv")):
+        with open(h, newline="") as f:
+            last = None
+            for last in csv.DictReader(f):
+                pass
+        work = float((last or {}).get("external_work") or 0.0)
+        if work > 0.0:
+            out.append((float(last.get("reform_energy") or 0.0) / work, str(h.parent.relative_to(d))))
+    return out
+
+
 def rel(value, paper):
     return None if value is None or paper in (None, 0) else float(value) / float(paper) - 1.0
 
@@ -194,6 +208,13 @@ def rows_of(d: Path) -> tuple[list[dict], dict]:
     worst = max(ledger, default=None)
     facts["ledger"] = worst
     add("worst energy-ledger error", worst, text="-" if worst is None else f"{worst:.2%}")
+    # reported, not in the rule (written before it): the ledger books the energy the corrections' re-forming
+    # adds as a term of its own, so it closes while the re-forms create energy (docs/fracture.md, the fault
+    # law, item 8)
+    shares = reformed_shares(d)
+    if shares:
+        share, where = max(shares)
+        add("largest re-formed energy / work (booked in the ledger)", share, text=f"{share:.1%} ({where})")
     return rows, facts
 
 
