@@ -156,17 +156,22 @@ class GPDSolver:
             correction_kernels.launch_correction(self.model, self)  # clears the flags
             self._correction_formed = True
 
+    @staticmethod
+    def stress_pass_inputs(state: State) -> SimpleNamespace:
+        """Copies of the arrays a stress pass at `state` without advancing time reads (damage, its time,
+        stress, re-forming energy, strain energy, damage dissipation): the pass reads the damage of every
+        neighbour, so it must not read the arrays it writes."""
+        return SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
+                               particle_damage_time=wp.clone(state.particle_damage_time),
+                               particle_stress=wp.clone(state.particle_stress),
+                               particle_reform_energy=wp.clone(state.particle_reform_energy),
+                               particle_strain_energy=wp.clone(state.particle_strain_energy),
+                               particle_damage_dissipation=wp.clone(state.particle_damage_dissipation))
+
     def update_forces(self, state: State) -> None:
         """Stress and forces at the state's displacement, without advancing time."""
         m = self.model
-        # the stress pass reads the damage of every neighbour: it must not read the arrays it writes
-        before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
-                                 particle_damage_time=wp.clone(state.particle_damage_time),
-                                 particle_stress=wp.clone(state.particle_stress),
-                                 particle_reform_energy=wp.clone(state.particle_reform_energy),
-                                 particle_strain_energy=wp.clone(state.particle_strain_energy),
-                                 particle_damage_dissipation=wp.clone(state.particle_damage_dissipation))
-        self.law.stress(self, before, state)
+        self.law.stress(self, self.stress_pass_inputs(state), state)
         force_kernels.launch_forces(m, self, state, state.particle_force)
         self.law.add_forces(self, state, 0.0)
         contact_kernels.launch_plane_contact(m, state, state.time, 0.0)

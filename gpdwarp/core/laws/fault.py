@@ -20,7 +20,6 @@ correction matrices stay the intact ones.
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import warp as wp
@@ -210,11 +209,8 @@ class FaultLaw(DamageLaw):
                   outputs=[state.particle_force], device=model.device)
         fault_kernels.launch_releases(model, solver, self, state, state)
         correction_kernels.launch_correction(model, solver)
-        before = SimpleNamespace(particle_damage=wp.clone(state.particle_damage),
-                                 particle_damage_time=wp.clone(state.particle_damage_time),
-                                 particle_damage_dissipation=wp.clone(state.particle_damage_dissipation),
-                                 particle_reform_energy=wp.clone(state.particle_reform_energy))
-        fault_kernels.launch_stress_fault(model, solver, self, before, state, state.time, stepping=False)
+        fault_kernels.launch_stress_fault(model, solver, self, solver.stress_pass_inputs(state), state, state.time,
+                                          stepping=False)
         force_kernels.launch_forces(model, solver, state, self.reform_forces)
         wp.launch(fault_kernels.add_forces_scaled, dim=model.particle_count, inputs=[self.reform_forces, 1.0],
                   outputs=[state.particle_force], device=model.device)
