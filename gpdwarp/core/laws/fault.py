@@ -171,7 +171,8 @@ class FaultLaw(DamageLaw):
     def step(self, solver, state_in, state_out, time, dt):
         solver.ensure_correction()
         if self.release_open:
-            # the releases of the last step: their neighbours' energy before, then the factors and corrections
+            # what end_step left dirty (a band crack's onset in its own stress pass, or in update_forces'):
+            # the neighbours' energy before, then the factors and corrections; nothing to do on most steps
             fault_kernels.launch_releases(solver.model, solver, self, state_in, state_out)
             correction_kernels.launch_correction(solver.model, solver)
         if self.cut_over_cracks:
