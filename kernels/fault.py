@@ -72,6 +72,17 @@ and the energy the re-forming adds at fixed displacement is booked as re-forming
 energy before it (`energy_before_reform`). Closed and shear cracks, and particles past their first
 crack, stay the split's.
 
+**Re-forms that cannot add energy** (`reform_cap`, an option with release_open). A re-formed correction
+reads a particle's strain from fewer pairs at the same displacement; where the pairs left span the
+neighbourhood badly (the correction clamped, kernels/correction.py) it reads more strain than before and
+the re-form adds energy from nowhere (the crack band's re-forms added 0.45 J against 0.65 J of work between
+the bars: docs/fracture.md, the fault law, item 8). Under reform_cap a particle whose energy the re-form
+would raise keeps the strain it read before (`cap_reform`): its strain offset E_0 takes the jump, and from
+then on its stress reads E - E_0. The energy at fixed displacement is then unchanged by the re-form (to
+rounding); where the re-form lowers it (a crack's opening no longer read as strain) it falls as before and
+is booked as re-forming energy. E_0 is a Green-Lagrange strain, so the law stays objective; the forces
+stay those of the energy (A = F S L with S at E - E_0).
+
 **Energy.** Per step, at the step's strain E and from the last step's state: first the slip return
 at the old d (friction), then the new d at the new slip (damage). Each frees energy at fixed E; the
 explicit step's second half-kick already uses the new stress, so each books V [psi_before - psi_after - 0.5 (S_before - S_after) : (E - E_n)],
@@ -591,6 +602,8 @@ def compute_stress_fault(
     release_open: int,
     energy_before: wp.array[float],
     reform_in: wp.array[float],
+    reform_cap: int,
+    strain_offset: wp.array[wp.mat33],
     # outputs
     deformation_gradient: wp.array[wp.mat33],
     stress: wp.array[wp.mat33],
@@ -637,6 +650,10 @@ def compute_stress_fault(
     F = wp.identity(n=3, dtype=float) + grad_u
     deformation_gradient[i] = F
     E, Sb = strain_and_stress(grad_u, lame_lambda, shear_modulus)
+    if reform_cap != 0:
+        # the strain the law reads: less the jumps of the re-forms capped so far (cap_reform)
+        E = E - strain_offset[i]
+        Sb = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
     psi_b = 0.5 * wp.ddot(Sb, E)
     E_last = E
     if stepping != 0:
@@ -858,7 +875,8 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
                 2 if law.cut_over_cracks else int(law.discrete_bands or law.release_open),
                 law.residual_strength, int(law.max_cracks),
                 int(STAGE_GRANULAR) if law.granular else int(STAGE_TWO_CRACKS), int(stepping), float(time),
-                int(law.release_open), law.energy_before_reform, state_in.particle_reform_energy],
+                int(law.release_open), law.energy_before_reform, state_in.particle_reform_energy,
+                int(law.reform_cap), law.fault_strain_offset],
         outputs=[*kept_law_outputs(solver, state_out), law.fault_normal, law.fault_slip, law.fault_damage,
                  law.fault_open, law.friction_work, law.fault_last_strain, law.fault_driving, law.fault_threshold,
                  law.fault_peak_shear, solver.particle_dirty, solver.damage_counter, law.fault_stage,
@@ -866,6 +884,31 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
                  law.fault_open2, law.fault_released, state_out.particle_reform_energy, law.release_count,
                  solver.particle_cuts],
     )
+
+
+@wp.func
+def reform_energy_density(i: int, h: wp.mat33, L: wp.mat33, cap: int, strain_offset: wp.array[wp.mat33],
+                          damage: wp.array[wp.int32], fault_damage: wp.array[float], fault_normal: wp.array[wp.vec3],
+                          fault_slip: wp.array[wp.vec3], fault_stage: wp.array[wp.int32],
+                          fault_stage_damage: wp.array[float], fault_normal2: wp.array[wp.vec3],
+                          fault_slip1b: wp.array[wp.vec3], fault_slip2: wp.array[wp.vec3], peak_shear: wp.array[float],
+                          lame_lambda: float, shear_modulus: float, friction: float, residual_strength: float):
+    """(E, psi) of particle i with the bonded gradient sum h and correction L: the strain its stress reads
+    (less its offset under reform_cap) and the energy density of its last crack state there, before the slip
+    return and the release (what compute_stress_fault books a re-form against, its psi_reference)."""
+    E, Sb = strain_and_stress(h * L, lame_lambda, shear_modulus)
+    if cap != 0:
+        E = E - strain_offset[i]
+        Sb = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
+    psi = 0.5 * wp.ddot(Sb, E)
+    if damage[i] != 0:
+        stage = fault_stage[i]
+        g1, gs = stage_levels(stage, 1.0 - fault_damage[i], fault_stage_damage[i])
+        S1, psi1, h1, h1b, h2, o1, p1 = staged_stress(stage, Sb, psi, E, g1, gs, fault_normal[i], fault_slip[i],
+                                                      fault_normal2[i], fault_slip1b[i], fault_slip2[i], lame_lambda,
+                                                      shear_modulus, friction, residual_strength * peak_shear[i], 0)
+        psi = psi1
+    return E, psi
 
 
 @wp.kernel
@@ -895,29 +938,75 @@ def energy_before_reform(
     shear_modulus: float,
     friction: float,
     residual_strength: float,
+    cap: int,
+    strain_offset: wp.array[wp.mat33],
     # outputs
     energy: wp.array[float],
+    strain_before: wp.array[wp.mat33],
 ):
     """Option release_open: V psi of each particle whose correction is about to be re-formed, with the last
     step's pairs, interaction factors, correction and crack state at this step's displacement (the stress pass's
     psi before its slip return and release); -1 elsewhere. compute_stress_fault books the difference to the
-    re-formed value as re-forming energy (as kernels/damage.py does for the particle law)."""
+    re-formed value as re-forming energy (as kernels/damage.py does for the particle law). Under reform_cap also
+    the strain it reads there (less its offset), which cap_reform keeps where the re-form would raise psi."""
     i = wp.tid() + particle_offset
     energy[i] = -1.0
     if particle_dirty[i] == 0 or released[i] != 0 or interaction[i] <= 0.0:
         return
     h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
                             interaction, 1)
-    E, Sb = strain_and_stress(h * particle_correction[i], lame_lambda, shear_modulus)
-    psi = 0.5 * wp.ddot(Sb, E)
-    if damage[i] != 0:
-        stage = fault_stage[i]
-        g1, gs = stage_levels(stage, 1.0 - fault_damage[i], fault_stage_damage[i])
-        S1, psi1, h1, h1b, h2, o1, p1 = staged_stress(stage, Sb, psi, E, g1, gs, fault_normal[i], fault_slip[i],
-                                                      fault_normal2[i], fault_slip1b[i], fault_slip2[i], lame_lambda,
-                                                      shear_modulus, friction, residual_strength * peak_shear[i], 0)
-        psi = psi1
+    E, psi = reform_energy_density(i, h, particle_correction[i], cap, strain_offset, damage, fault_damage,
+                                   fault_normal, fault_slip, fault_stage, fault_stage_damage, fault_normal2,
+                                   fault_slip1b, fault_slip2, peak_shear, lame_lambda, shear_modulus, friction,
+                                   residual_strength)
     energy[i] = psi * particle_volume[i]
+    if cap != 0:
+        strain_before[i] = E
+
+
+@wp.kernel
+def cap_reform(
+    particle_offset: int,
+    neighbour_offsets: wp.array[wp.int32],
+    neighbour_indices: wp.array[wp.int32],
+    pair_gradient: wp.array[wp.vec3],
+    pair_broken: wp.array[wp.uint8],
+    particle_volume: wp.array[float],
+    particle_correction: wp.array[wp.mat33],
+    displacement: wp.array[wp.vec3],
+    interaction: wp.array[float],
+    damage: wp.array[wp.int32],
+    fault_damage: wp.array[float],
+    fault_normal: wp.array[wp.vec3],
+    fault_slip: wp.array[wp.vec3],
+    fault_stage: wp.array[wp.int32],
+    fault_stage_damage: wp.array[float],
+    fault_normal2: wp.array[wp.vec3],
+    fault_slip1b: wp.array[wp.vec3],
+    fault_slip2: wp.array[wp.vec3],
+    peak_shear: wp.array[float],
+    lame_lambda: float,
+    shear_modulus: float,
+    friction: float,
+    residual_strength: float,
+    energy_before: wp.array[float],
+    strain_before: wp.array[wp.mat33],
+    # outputs
+    strain_offset: wp.array[wp.mat33],
+):
+    """Option reform_cap, right after a re-form: a particle whose re-formed correction would raise its energy
+    at this displacement keeps the strain it read before, its offset taking the jump (module docstring)."""
+    i = wp.tid() + particle_offset
+    if energy_before[i] < 0.0 or interaction[i] <= 0.0:
+        return
+    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
+                            interaction, 1)
+    E, psi = reform_energy_density(i, h, particle_correction[i], 1, strain_offset, damage, fault_damage,
+                                   fault_normal, fault_slip, fault_stage, fault_stage_damage, fault_normal2,
+                                   fault_slip1b, fault_slip2, peak_shear, lame_lambda, shear_modulus, friction,
+                                   residual_strength)
+    if psi * particle_volume[i] > energy_before[i]:
+        strain_offset[i] = strain_offset[i] + (E - strain_before[i])
 
 
 @wp.kernel
@@ -947,11 +1036,28 @@ def launch_releases(model, solver, law, state_in, state_out):
                 solver.particle_interaction, solver.particle_dirty, state_in.particle_damage, law.fault_released,
                 law.fault_damage, law.fault_normal, law.fault_slip, law.fault_stage, law.fault_stage_damage,
                 law.fault_normal2, law.fault_slip1b, law.fault_slip2, law.fault_peak_shear,
-                model.material.lame_lambda, model.material.shear_modulus, law.friction, law.residual_strength],
-        outputs=[law.energy_before_reform],
+                model.material.lame_lambda, model.material.shear_modulus, law.friction, law.residual_strength,
+                int(law.reform_cap), law.fault_strain_offset],
+        outputs=[law.energy_before_reform, law.strain_before_reform],
     )
     wp.launch(apply_releases, dim=model.particle_count, inputs=[law.fault_released],
               outputs=[solver.particle_interaction], device=model.device)
+
+
+def launch_cap_reform(model, solver, law, state_in, state_out):
+    """Option reform_cap, after launch_releases and the re-form: the strain offsets (cap_reform)."""
+    launch_split(
+        cap_reform,
+        model,
+        solver.threads,
+        inputs=[model.neighbour_offsets, model.neighbour_indices, model.pair_gradient, solver.pair_broken,
+                model.particle_volume, solver.particle_correction, state_out.particle_displacement,
+                solver.particle_interaction, state_in.particle_damage, law.fault_damage, law.fault_normal,
+                law.fault_slip, law.fault_stage, law.fault_stage_damage, law.fault_normal2, law.fault_slip1b,
+                law.fault_slip2, law.fault_peak_shear, model.material.lame_lambda, model.material.shear_modulus,
+                law.friction, law.residual_strength, law.energy_before_reform, law.strain_before_reform],
+        outputs=[law.fault_strain_offset],
+    )
 
 
 @wp.kernel

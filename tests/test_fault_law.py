@@ -694,6 +694,82 @@ def test_a_released_crack_leaves_the_sums_between_steps_and_the_ledger_stays_clo
     assert released >= 36 and worst < 1.0e-3
 
 
+def reform_at_fixed_displacement(reform_cap: bool):
+    """A 9 mm cube at dx 1 mm (fault law, release_open) under a uniaxial strain of 1e-4 with a random
+    displacement of 2e-7 m (0.2% of dx; rough enough that a re-formed correction reads a different strain),
+    uncracked; then a layer at x = 4 mm and every fifth particle of the rest are released at once, and the
+    neighbours' corrections re-formed at that displacement as FaultLaw.end_step does. Returns the energy V psi
+    of each particle before and after, the re-forming energy booked and the stresses before and after [Pa],
+    and the strain offsets."""
+    from helpers import block
+
+    dx = 1.0e-3
+    model, solver = block((0.009, 0.009, 0.009), dx, "cpu", damage=True, damage_law="fault", release_open=True,
+                          reform_cap=reform_cap)
+    law = solver.law
+    X = model.reference_positions_host.astype(np.float64)
+    rng = np.random.default_rng(7)
+    u = np.zeros_like(X)
+    u[:, 0] = 1.0e-4 * X[:, 0]
+    u += 2.0e-7 * rng.standard_normal(X.shape)
+    a = model.state()
+    a.particle_displacement.assign(u.astype(np.float32))
+    solver.update_forces(a)
+    psi0, stress0 = a.particle_strain_energy.numpy().astype(np.float64), a.particle_stress.numpy().astype(np.float64)
+    out = np.flatnonzero((np.abs(X[:, 0] - 0.004) < 0.25 * dx) | (np.arange(len(X)) % 5 == 0))
+    law.set_cracks(a, out, (1.0, 0.0, 0.0), 1.0)
+    code = a.particle_damage.numpy().copy()
+    code[out] = int(fk.FAULT_TENSILE)
+    a.particle_damage.assign(code)
+    released = np.zeros(len(X), np.int32)
+    released[out] = 1
+    law.fault_released.assign(released)
+    offsets, indices = model.neighbour_offsets.numpy(), model.neighbour_indices.numpy()
+    dirty = np.zeros(len(X), np.int32)
+    for i in out:
+        dirty[i] = 1
+        dirty[indices[offsets[i]:offsets[i + 1]]] = 1
+    solver.particle_dirty.assign(dirty)
+    law._reform(solver, a, a)
+    fk.launch_stress_fault(model, solver, law, solver.stress_pass_inputs(a), a, a.time, stepping=False)
+    kept = (released == 0) & (dirty != 0)
+    return (psi0[kept], a.particle_strain_energy.numpy().astype(np.float64)[kept],
+            a.particle_reform_energy.numpy().astype(np.float64)[kept], stress0[kept],
+            a.particle_stress.numpy().astype(np.float64)[kept], law.fault_strain_offset.numpy()[kept] if reform_cap
+            else None)
+
+
+def test_a_capped_reform_never_raises_a_particles_energy_and_keeps_its_stress():
+    """reform_cap: where a re-formed correction would raise a particle's energy at fixed displacement, the
+    particle keeps the strain it read before (its offset takes the jump). The cube of
+    reform_at_fixed_displacement, its neighbourhoods cut by releases: without the cap part of the re-formed
+    particles gain energy (the creation the crack band's re-forms showed); with it none gains more than
+    float32's rounding of its energy (1e-5 relative: psi is a quadratic form of strains rounded to ~1e-7),
+    those that the cap held keep their stress to 1e-3 of the largest (their second Piola-Kirchhoff stress is
+    held; the Cauchy stress F S F^T / J moves with the re-formed F, whose jump is the strain jump, a few 1e-4
+    here), the others are the uncapped re-form's to
+    the digit (they lose energy: the booked re-forming energy is their loss), and the total booked is the
+    uncapped one's losses alone."""
+    psi0, psi_free, booked_free, _, stress_free, _ = reform_at_fixed_displacement(False)
+    psi0c, psi_cap, booked_cap, stress0, stress_cap, offset = reform_at_fixed_displacement(True)
+    scale = np.abs(psi0).max()
+    gained = psi_free - psi0 > 1.0e-5 * scale
+    capped = np.abs(offset).reshape(len(offset), -1).max(axis=1) > 0.0
+    print(f"{len(psi0)} re-formed; uncapped: {gained.sum()} gain {np.sum((psi_free - psi0)[gained]):.3e} J, "
+          f"booked {booked_free.sum():+.3e} J; capped: {capped.sum()} held, largest gain "
+          f"{np.max(psi_cap - psi0c) / scale:+.2e} of the largest energy, booked {booked_cap.sum():+.3e} J")
+    assert np.array_equal(psi0, psi0c)
+    assert gained.sum() >= 10  # the uncapped re-form does create energy here
+    assert np.all(psi_cap - psi0c <= 1.0e-5 * scale)
+    assert np.all(booked_cap <= 1.0e-5 * scale)
+    assert np.all(capped[gained])
+    smax = np.abs(stress0).max()
+    assert np.abs(stress_cap[capped] - stress0[capped]).max() <= 1.0e-3 * smax
+    np.testing.assert_allclose(stress_cap[~capped], stress_free[~capped], rtol=0, atol=1.0e-5 * smax)
+    np.testing.assert_allclose(booked_cap.sum(), np.sum(np.minimum(psi_free - psi0, 0.0)[~capped]),
+                               rtol=1.0e-3)
+
+
 def test_a_band_crack_cuts_the_pairs_across_it_from_its_onset_and_keeps_its_own():
     """release = band: from its onset a tensile band crack cuts its neighbours' pairs across it (the
     Gabriel test of kernels/correction.py, as a released crack does) while it stays in the sums, so they

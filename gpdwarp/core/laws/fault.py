@@ -62,7 +62,8 @@ class FaultLaw(DamageLaw):
                    "(Fei and Choo; kernels/fault.py)")
     options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
                "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
-               "discrete_bands": False, "max_cracks": 2, "granular": True, "release_open": None}
+               "discrete_bands": False, "max_cracks": 2, "granular": True, "release_open": None,
+               "reform_cap": False}
     damage_title = "crack damage"
     damage_continuous = True
     ledger_names = ("friction_dissipation", "band_contact_energy")
@@ -90,6 +91,12 @@ class FaultLaw(DamageLaw):
                              "its onset and leaves the sums once complete (docs/fracture.md)")
         if self.release_open and self.release == "cohesive":
             raise ValueError(f"release_open is not accepted with release = {self.release!r}: only with linear or band")
+        # reform_cap: a re-formed correction never raises a particle's energy at fixed displacement (kernels/fault.py,
+        # "Re-forms that cannot add energy"); the re-forms it caps are release_open's
+        self.reform_cap = bool(self.reform_cap)
+        if self.reform_cap and not self.release_open:
+            raise ValueError("reform_cap needs release_open: it caps the re-forms around the released cracks "
+                             "(and the band's cuts), the only ones under the fault law that keep a strain offset")
         if self.cut_over_cracks and self.discrete_bands:
             raise ValueError("cut_over_cracks and discrete_bands are two ways to cut the pairs at a crack: "
                              "choose one (cut_over_cracks re-forms the correction, discrete_bands keeps it)")
@@ -162,6 +169,11 @@ class FaultLaw(DamageLaw):
         k = n if self.release_open else 1
         self.fault_released = wp.zeros(k, dtype=wp.int32, device=d)
         self.energy_before_reform = wp.full(k, -1.0, dtype=float, device=d)
+        # reform_cap: each particle's strain offset (Green-Lagrange, the stress reads E - offset) and the strain
+        # it read before a re-form
+        c = n if self.reform_cap else 1
+        self.fault_strain_offset = wp.zeros(c, dtype=wp.mat33, device=d)
+        self.strain_before_reform = wp.zeros(c, dtype=wp.mat33, device=d)
         # the releases (and band onsets) so far, a device counter, and the count end_step has re-formed for;
         # the continuum's forces around a re-form (end_step)
         self.release_count = wp.zeros(1, dtype=wp.int32, device=d)
@@ -173,8 +185,7 @@ class FaultLaw(DamageLaw):
         if self.release_open:
             # what end_step left dirty (a band crack's onset in its own stress pass, or in update_forces'):
             # the neighbours' energy before, then the factors and corrections; nothing to do on most steps
-            fault_kernels.launch_releases(solver.model, solver, self, state_in, state_out)
-            correction_kernels.launch_correction(solver.model, solver)
+            self._reform(solver, state_in, state_out)
         if self.cut_over_cracks:
             # the pairs over the cracks completed last step
             fault_kernels.launch_cut_pairs_over_cracks(solver.model, solver, self)
@@ -208,13 +219,21 @@ class FaultLaw(DamageLaw):
         force_kernels.launch_forces(model, solver, state, self.reform_forces)
         wp.launch(fault_kernels.add_forces_scaled, dim=model.particle_count, inputs=[self.reform_forces, -1.0],
                   outputs=[state.particle_force], device=model.device)
-        fault_kernels.launch_releases(model, solver, self, state, state)
-        correction_kernels.launch_correction(model, solver)
+        self._reform(solver, state, state)
         fault_kernels.launch_stress_fault(model, solver, self, solver.stress_pass_inputs(state), state, state.time,
                                           stepping=False)
         force_kernels.launch_forces(model, solver, state, self.reform_forces)
         wp.launch(fault_kernels.add_forces_scaled, dim=model.particle_count, inputs=[self.reform_forces, 1.0],
                   outputs=[state.particle_force], device=model.device)
+
+    def _reform(self, solver, state_in, state_out):
+        """release_open: the energy of the particles about to be re-formed at state_out's displacement (the
+        crack state of state_in's damage codes), the releases into the interaction factors, the corrections
+        re-formed, and (reform_cap) the strain offsets of those whose energy the re-form would raise."""
+        fault_kernels.launch_releases(solver.model, solver, self, state_in, state_out)
+        correction_kernels.launch_correction(solver.model, solver)
+        if self.reform_cap:
+            fault_kernels.launch_cap_reform(solver.model, solver, self, state_in, state_out)
 
     def add_forces(self, solver, state, dt):
         if self.discrete_bands:
