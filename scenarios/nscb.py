@@ -8,8 +8,8 @@ platen) by a rigid flat bar end (or a pin: head_radius) at 2.25 m/s after a line
 ramp_time, on fixed pins, which crushes the disc under the head within 35 us under every law
 (docs/fracture.md, "Open cracks released"). Table 1
 material, Weibull strength. The paper gives no thickness: 20 mm is 0.4 D (ISRM practice
-0.4-0.5 D) and the paper's UCS prism thickness. Runs until the specimen has split (fragments
->= 2, gpdwarp.parts.fragments) plus settle_time, or time_cap.
+0.4-0.5 D) and the paper's UCS prism thickness. Runs until the specimen has split (two fragments of at
+least SPLIT_SHARE of the disc each, gpdwarp.parts.fragments) plus settle_time, or time_cap.
 """
 
 import math
@@ -34,6 +34,10 @@ DIAMETER, NOTCH_LENGTH, SPAN = 0.050, 0.005, 0.0333  # [m]
 # (a transit of it is what the pulse's rise counts, gpdwarp/parts/shpb.py default_rise)
 # the parameters that are options of the damage laws (GPDSolver passes each to the laws that have it)
 LAW_OPTIONS = ("release_time", *FAULT_LAW_OPTIONS)
+# the disc has split once two fragments hold at least this share of its mass each: a chip at the head or
+# the pins (a fragment from 10 particles, 0.05% of the default disc) is not the split, halves are 40-50%
+# each (tests/test_nscb.py asks 10% of a half as well)
+SPLIT_SHARE = 0.10
 LOAD_PATH = math.hypot(0.5 * SPAN, 0.5 * DIAMETER)
 
 
@@ -124,19 +128,28 @@ class NSCB(Scene):
         self._host = host
         row = {**self.nscb.probe.measure(model, host, time), **self.crack.measure(host, time)}
         row.update(self.fracture.measure(host, time, load=row["support_force"]))
-        row["fragments"] = float(self._fragments(host)["count"])
+        fragments = self._fragments(host)
+        row["fragments"] = float(fragments["count"])
+        # the fragments of at least SPLIT_SHARE of the disc: 2 once it has split
+        total = float(np.sum(model.particle_mass_host, dtype=np.float64))
+        row["split_pieces"] = float(sum(m >= SPLIT_SHARE * total for m in fragments["masses"]))
         return row
 
     def _fragments(self, host):
         return self.fracture.fragments(host)
 
+    @staticmethod
+    def _split_times(history):
+        # a history from before split_pieces (a restarted run) reads its fragment count
+        return [r["time"] for r in history if r.get("split_pieces", r["fragments"]) >= 2]
+
     def done(self, history):
-        split = [r["time"] for r in history if r["fragments"] >= 2]
+        split = self._split_times(history)
         return bool(split) and history[-1]["time"] >= split[0] + self.p["settle_time"]
 
     def summarize(self, history, model):
         final = self._fragments(self._host)
-        split = [r["time"] for r in history if r["fragments"] >= 2]
+        split = self._split_times(history)
         crack = summarize_crack(history, self.crack, self._host, self.nscb.ligament, model.dx)
         out = {**crack,
                 **summarize_bend(history, first_wave_arrival(self.nscb, model.material.p_wave_speed)),

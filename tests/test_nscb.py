@@ -208,6 +208,24 @@ def test_disc_splits_in_two_halves(runs):
         assert min(np.sum(labels == k) for k in (0, 1)) >= 0.1 * run.model.particle_count
 
 
+def test_a_chip_is_not_the_split():
+    """The run stops, and split_time is read, once two fragments hold SPLIT_SHARE (10%) of the disc each: a
+    fragment of a few particles breaking off at the head or a pin (the bond graph counts fragments from 10
+    particles, 0.05% of the default disc) before the disc splits does not end the run (it did before
+    2026-12-24: docs/fracture.md, the fault law, item 10). A history with a chip at 10 us and the halves
+    at 20 us: split at 20 us, done 5 us later with settle_time 5 us."""
+    scene = NSCB({"settle_time": 5.0e-6})
+    history = [{"time": 0.0, "fragments": 1.0, "split_pieces": 1.0},
+               {"time": 10.0e-6, "fragments": 2.0, "split_pieces": 1.0},
+               {"time": 20.0e-6, "fragments": 3.0, "split_pieces": 2.0}]
+    assert not scene.done(history[:2])
+    assert scene._split_times(history) == [20.0e-6]
+    assert not scene.done(history)
+    assert scene.done(history + [{"time": 25.0e-6, "fragments": 3.0, "split_pieces": 2.0}])
+    # a history written before split_pieces (a restart) reads its fragment count
+    assert scene._split_times([{"time": 1.0e-6, "fragments": 2.0}]) == [1.0e-6]
+
+
 def test_head_force_rises_peaks_and_drops(runs):
     """On the rigid head the head force peaks before the crack reaches the loaded edge and has fallen
     below half its peak by the split: a split disc carries no load (the 50% margin is far from the
