@@ -392,7 +392,7 @@ def test_discrete_bands_cut_the_pairs_between_complete_cracks_and_the_ledger_clo
     class Banded(UCS):
         def build(self, device):
             model, options = super().build(device)
-            return model, {**options, "discrete_bands": True}
+            return model, {**options, "discrete_bands": True, "release": "linear"}
 
     run = Run(Banded({"dx": 5.0e-3, "speed": 20.0, "damage_law": "fault"}), None, quiet=True)
     s = run.execute()
@@ -533,7 +533,7 @@ def pulled_apart_layer(release_open: bool):
     from helpers import block, set_displacement
 
     dx = 1.0e-3
-    model, solver = block((0.012, 0.006, 0.006), dx, "cpu", damage=True, damage_law="fault",
+    model, solver = block((0.012, 0.006, 0.006), dx, "cpu", damage=True, damage_law="fault", release="linear",
                           release_open=release_open)
     X = model.reference_positions_host.astype(np.float64)
     layer = np.flatnonzero(np.abs(X[:, 0] - 0.0055) < 0.25 * dx)
@@ -653,7 +653,8 @@ def flying_halves(steps=40, speed=1.0):
     from helpers import block
 
     dx = 1.0e-3
-    model, solver = block((0.012, 0.006, 0.006), dx, "cpu", damage=True, damage_law="fault", release_open=True)
+    model, solver = block((0.012, 0.006, 0.006), dx, "cpu", damage=True, damage_law="fault", release="linear",
+                          release_open=True)
     X = model.reference_positions_host.astype(np.float64)
     a, b = model.state(), model.state()
     layer = np.flatnonzero(np.abs(X[:, 0] - 0.0055) < 0.25 * dx)

@@ -273,6 +273,14 @@ def table(cands: list[tuple[str, Path]], bench: Path | None) -> str:
         verdict.append((med if med is not None else np.inf, ledger_ok and facts.get("halves") is True,
                         ledger_ok and facts.get("halves_bars") is True, n))
     lines.append("| **median \\|error\\|** | | " + " | ".join(medians) + " |")
+    # the same over the numeric rows every column ran, so that a column without a part is compared on equal rows
+    common = None
+    for n in names:
+        rows = {r["row"] for r in results[n][0] if r["error"] is not None}
+        common = rows if common is None else common & rows
+    if common and len(names) > 1:
+        same = [f"{np.median([abs(r['error']) for r in results[n][0] if r['row'] in common]):.1%}" for n in names]
+        lines.append(f"| median \\|error\\| over the {len(common)} rows all ran | | " + " | ".join(same) + " |")
     lines.append("")
     for n in names:
         if missing[n]:

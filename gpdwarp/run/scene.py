@@ -59,8 +59,9 @@ def fault_law_params() -> dict:
         "release_open": Param(None, "", "fault law: a complete open tensile crack is released as the particle "
                               "law releases a particle, out of every sum; none = the law's own, true under the linear release "
                               "(docs/fracture.md)", kind=bool, optional=True),
-        "reform_cap": Param(False, "", "fault law, with release_open: a re-formed correction never raises a particle's "
-                            "energy at fixed displacement, the strain jump kept as an offset (docs/fracture.md)", kind=bool),
+        "reform_cap": Param(None, "", "fault law, with release_open: a re-formed correction never raises a particle's "
+                            "energy at fixed displacement, the strain jump kept as an offset; none = the law's own, "
+                            "true with release_open (docs/fracture.md)", kind=bool, optional=True),
     }
 
 

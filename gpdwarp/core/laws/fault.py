@@ -61,9 +61,9 @@ class FaultLaw(DamageLaw):
                    "a second crack on another plane, then a granular point; a complete open crack leaves the sums "
                    "(Fei and Choo; kernels/fault.py)")
     options = {"release_time": None, "friction": None, "plane_angle": None, "obscuration_speed": 0.0,
-               "release": "linear", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
+               "release": "band", "mode_rule": "griffith", "cut_over_cracks": False, "residual_strength": 0.0,
                "discrete_bands": False, "max_cracks": 2, "granular": True, "release_open": None,
-               "reform_cap": False}
+               "reform_cap": None}
     damage_title = "crack damage"
     damage_continuous = True
     ledger_names = ("friction_dissipation", "band_contact_energy")
@@ -87,12 +87,15 @@ class FaultLaw(DamageLaw):
             raise ValueError("release_open is not accepted with cut_over_cracks or discrete_bands: "
                              "release_open cuts the pairs across a released crack itself")
         if self.release == "band" and not self.release_open:
-            raise ValueError("release = 'band' needs release_open: a band crack cuts the pairs across it from "
-                             "its onset and leaves the sums once complete (docs/fracture.md)")
+            raise ValueError("release = 'band' (the default) needs release_open: a band crack cuts the pairs across "
+                             "it from its onset and leaves the sums once complete (docs/fracture.md); with "
+                             "cut_over_cracks or discrete_bands set release = 'linear'")
         if self.release_open and self.release == "cohesive":
             raise ValueError(f"release_open is not accepted with release = {self.release!r}: only with linear or band")
         # reform_cap: a re-formed correction never raises a particle's energy at fixed displacement (kernels/fault.py,
         # "Re-forms that cannot add energy"); the re-forms it caps are release_open's
+        if self.reform_cap is None:
+            self.reform_cap = self.release_open
         self.reform_cap = bool(self.reform_cap)
         if self.reform_cap and not self.release_open:
             raise ValueError("reform_cap needs release_open: it caps the re-forms around the released cracks "
