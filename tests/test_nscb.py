@@ -4,9 +4,11 @@ The end-to-end runs use dx = 2.5 mm (1232 particles, 1-2 s each): the notch is t
 and one wide, the ligament eight cells long. What they must show is the paper's qualitative
 picture (PHYSICS.md s.5): the crack starts at the notch tip, runs along the ligament towards
 the loading point no faster than the Rayleigh wave, and the disc splits in two halves. Three
-Weibull seeds, since a single heterogeneous specimen is one draw, in two set-ups: the scene's
-defaults (between split Hopkinson bars, the fault law) and the rigid head under the particle law
-(the scene's defaults before 2026-12-23).
+Weibull seeds, since a single heterogeneous specimen is one draw, in two set-ups: between split
+Hopkinson bars under the fault law's route (a) (`release = linear`, capped re-forms: the scene's
+defaults but the release, which was the default until 2026-12-24) and the rigid head under the particle
+law (the scene's defaults before 2026-12-23). The default crack band does not split the disc at this
+spacing (test_the_crack_band_splits_the_coarse_disc, a strict xfail: a known limitation).
 """
 
 import math
@@ -154,7 +156,8 @@ def test_crack_tracker_follows_the_connected_damage_only():
 # ----------------------------------------------------------------------------- the scene, end to end
 
 
-SETUPS = {"defaults": {}, "rigid head, particle law": {"loading": "platen", "damage_law": "particle"}}
+SETUPS = {"between bars, route (a)": {"release": "linear"},
+          "rigid head, particle law": {"loading": "platen", "damage_law": "particle"}}
 
 
 @pytest.fixture(scope="module")
@@ -226,6 +229,19 @@ def test_a_chip_is_not_the_split():
     assert scene._split_times([{"time": 1.0e-6, "fragments": 2.0}]) == [1.0e-6]
 
 
+@pytest.mark.xfail(strict=True, reason="known limitation: the crack band (the default release) spreads through "
+                   "the disc at dx 2.5 mm between bars (86% cracked, one piece of 69% at the 300 us cap); it splits "
+                   "it at 1 mm, the scene's default (docs/fracture.md, the fault law, item 10)")
+def test_the_crack_band_splits_the_coarse_disc():
+    """The scene's defaults (the crack band, between bars) at this module's dx 2.5 mm, seed 1: two halves
+    of at least 10% of the disc each. Measured: no split by the 300 us cap, 86% of the particles cracked,
+    78% in tension, one piece of 69% (at dx 1.5 mm 21% cracked, one piece of 88%; at 1 mm the halves,
+    45.0 and 44.5%, at 202 us). Should it pass, the band has learnt to localise on a coarse lattice."""
+    run = Run(NSCB({"dx": DX, "seed": 1}), None, quiet=True)
+    s = run.execute()
+    assert s["split_time"] is not None and s["fragments"] == 2
+
+
 def test_head_force_rises_peaks_and_drops(runs):
     """On the rigid head the head force peaks before the crack reaches the loaded edge and has fallen
     below half its peak by the split: a split disc carries no load (the 50% margin is far from the
@@ -235,7 +251,7 @@ def test_head_force_rises_peaks_and_drops(runs):
     only the finite displacements are asserted."""
     for setup, run, s in runs:
         assert np.isfinite(run.host()["particle_displacement"]).all()
-        if setup == "defaults":
+        if setup == "between bars, route (a)":
             continue
         assert s["peak_head_force"] > 0.0 and s["peak_head_force_time"] < s["crack_crossing_time"]
         assert run.history[-1]["head_force"] < 0.5 * s["peak_head_force"]

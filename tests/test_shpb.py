@@ -156,22 +156,25 @@ def test_pins_on_the_transmitted_bar_take_the_momentum_the_disc_passes_them():
     assert bar.impedance * -travel == pytest.approx(impulse, rel=1.0e-4)
 
 
-@pytest.mark.parametrize("law, options", [("particle", {}), ("fault", {"release_open": True})],
-                         ids=["particle", "fault-release-open"])
+@pytest.mark.parametrize("law, options", [("particle", {}), ("fault", {"release": "linear"})],
+                         ids=["particle", "fault-route-a"])
 def test_nscb_between_bars_splits_into_two_halves_by_one_crack(law, options):
     """`gpdwarp run nscb --set loading=shpb`, here at dx 1.5 mm (the default 1 mm takes four times
     as long and gives the same outcome, docs/nscb.md): the paper's outcome, one crack from the notch
-    tip and two halves, under the particle law and under the fault law with release_open (without it the
-    fault law's crack band widens to 38% of the disc, docs/fracture.md). Asserted: the first failure within
+    tip and two halves, under the particle law and under the fault law's route (a) with release_open and
+    capped re-forms (`release = linear`; without release_open the fault law's crack band widens to 38% of
+    the disc, docs/fracture.md). The default release, the crack band, splits the disc at 1 mm only (at 202
+    us; at this spacing one piece of 88% by the 300 us cap: docs/fracture.md, the fault law, item 10), and
+    the 1 mm run takes a few minutes: the scorecard runs it, not the suite. Asserted: the first failure within
     2 dx of the notch tip, and the failures of the first 2 us within 3 dx of it all tensile (a mode I
     crack: the notch tip is in tension, sigma_3 < 0 with sigma_1 small, Griffith's tensile regime); exactly two
     fragments, each at least 40% of the disc (measured, particle: 44%, 44% at 1.5 mm, 45%, 45% at 1 mm;
-    fault: 47.3%, 46.7% at 1.5 mm, 47.7%, 47.7% at 1 mm before the releases between steps; the rest is the crack and a fan under the head) and
-    under 10% of the particles damaged (measured, particle 7.1%, 5.0% at 1 mm; fault 7.3%, 4.9% at 1 mm;
+    fault: 47.0%, 46.9% at 1.5 mm capped, 47.6%, 47.4% at 1 mm; the rest is the crack and a fan under the head) and
+    under 10% of the particles damaged (measured, particle 7.1%, 5.0% at 1 mm; fault 6.3%, 5.3% at 1 mm;
     the rigid head damages 39%, docs/nscb.md); every sampled crack speed below c_R (measured 838 m/s at
     most, 931 at 1 mm); the ledger within 2% (measured, particle +0.25 to +1.72%, +0.17 to +1.26% at
-    1 mm; fault -0.15 to +0.59%, -1.78 before the releases between steps, FaultLaw.end_step, +0.12 to +0.44%
-    at 1 mm: the project's bound on every run; 12 of 12 first
+    1 mm; fault +0.14 to +0.51% capped, -1.78 before the releases between steps, FaultLaw.end_step, +0.09 to
+    +0.36% at 1 mm: the project's bound on every run; 12 of 12 first
     failures tensile under either law); K_Id from the 1-wave peak positive and
     the 1-wave peak after the crack's start."""
     from gpdwarp.core.material import Material

@@ -183,6 +183,18 @@ def test_interrupted_sweep_resumes_without_redoing_complete_runs(tmp_path):
     a, b = json.loads((cut / "sweep.json").read_text()), json.loads((whole / "sweep.json").read_text())
     assert json.dumps(a["fits"]) == json.dumps(b["fits"])
 
+    # a complete run made by other code (its config's code fingerprint differs: a changed default, a kernel)
+    # is redone, the others reused: the study of 2026-12-24 after the default law changed had read old runs
+    other = next(iter(complete))
+    config = json.loads((cut / other / "config.json").read_text())
+    config["versions"]["code"] = "other code"
+    (cut / other / "config.json").write_text(json.dumps(config))
+    before = {n: (cut / n / "summary.json").stat().st_mtime_ns for n in summaries_of(cut)}
+    subprocess.run([sys.executable, "-m", "gpdwarp", *args, "--out", str(cut)], env=env(), check=True, timeout=300)
+    after = {n: (cut / n / "summary.json").stat().st_mtime_ns for n in summaries_of(cut)}
+    assert [n for n in after if after[n] != before[n]] == [other]
+    assert (cut / "sweep.csv").read_text() == (whole / "sweep.csv").read_text()
+
 
 def test_sigterm_to_a_sweep_stops_its_pool_runs_with_checkpoints(tmp_path):
     """SIGTERM to the sweep's own process (not its group) must stop the runs in its pool too

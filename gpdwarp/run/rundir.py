@@ -3,6 +3,9 @@ versions a run records in its config.json."""
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import importlib
 import platform
 import shutil
 from pathlib import Path
@@ -14,9 +17,30 @@ from gpdwarp.core.params import ParameterError
 from gpdwarp.core.version import VERSION
 
 
+# the packages whose source makes a run's numbers (render/ draws them only)
+PHYSICS_PACKAGES = ("gpdwarp", "gpdwarp.kernels", "gpdwarp.scenarios")
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """SHA-256 of the Python source of PHYSICS_PACKAGES (every .py file, by its path under its package):
+    two runs with the same parameters and the same fingerprint ran the same code, so a sweep may reuse one
+    for the other (gpdwarp/studies/cases.py completed_summary); a changed default or kernel changes it."""
+    h = hashlib.sha256()
+    for name in PHYSICS_PACKAGES:
+        root = Path(importlib.import_module(name).__path__[0])
+        for f in sorted(root.rglob("*.py")):
+            if name == "gpdwarp" and f.relative_to(root).parts[0] in ("kernels", "scenarios", "render"):
+                continue  # an installed layout may nest them; they are hashed under their own names
+            h.update(f"{name}/{f.relative_to(root).as_posix()}\n".encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def versions() -> dict:
     return {
         "gpdwarp": VERSION,
+        "code": code_fingerprint(),
         "warp": wp.__version__,
         "numpy": np.__version__,
         "python": platform.python_version(),

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from gpdwarp.run.rundir import code_fingerprint
+
 STRAIN_RATE_SPEEDS = (0.06, 0.4, 2.0, 4.0, 8.0, 10.0, 20.0, 30.0, 40.0)
 
 STUDIES = {
@@ -25,7 +27,9 @@ def case_name(case: dict) -> str:
 
 
 def completed_summary(run_dir: Path, case: dict) -> dict | None:
-    """The summary of an earlier complete run of exactly this case, if there is one (resume)."""
+    """The summary of an earlier complete run of exactly this case by this code, if there is one (resume): its
+    config holds the case's parameters and the code fingerprint of today's source (a run by other code, or
+    before the fingerprint was recorded, is redone: a changed default would otherwise be read from old runs)."""
     try:
         summary = json.loads((run_dir / "summary.json").read_text())
         config = json.loads((run_dir / "config.json").read_text())
@@ -34,6 +38,8 @@ def completed_summary(run_dir: Path, case: dict) -> dict | None:
     if summary.get("status") != "completed":
         return None
     if any(config["params"].get(k) != v for k, v in case.items()):
+        return None
+    if config.get("versions", {}).get("code") != code_fingerprint():
         return None
     return summary
 
