@@ -69,7 +69,7 @@ released as the particle law releases a particle (compute_stress_fault): its str
 dissipated at once, from the next step its interaction factor is 0 (`apply_releases`), it leaves every
 sum, its neighbours' pairs across it are cut and their corrections re-formed (kernels/correction.py),
 and the energy the re-forming adds at fixed displacement is booked as re-forming energy against the
-energy before it (`energy_before_reform`). Closed and shear cracks, and particles past their first
+energy before it (`reform_energy`). Closed and shear cracks, and particles past their first
 crack, stay the split's.
 
 **Re-forms that cannot add energy** (`reform_cap`, an option with release_open). A re-formed correction
@@ -77,7 +77,7 @@ reads a particle's strain from fewer pairs at the same displacement; where the p
 neighbourhood badly (the correction clamped, kernels/correction.py) it reads more strain than before and
 the re-form adds energy from nowhere (the crack band's re-forms added 0.45 J against 0.65 J of work between
 the bars: docs/fracture.md, the fault law, item 8). Under reform_cap a particle whose energy the re-form
-would raise keeps the strain it read before (`cap_reform`): its strain offset E_0 takes the jump, and from
+would raise keeps the strain it read before (`reform_energy`, after the re-form): its strain offset E_0 takes the jump, and from
 then on its stress reads E - E_0. The energy at fixed displacement is then unchanged by the re-form (to
 rounding); where the re-form lowers it (a crack's opening no longer read as strain) it falls as before and
 is booked as re-forming energy. E_0 is a Green-Lagrange strain, so the law stays objective; the forces
@@ -651,7 +651,7 @@ def compute_stress_fault(
     deformation_gradient[i] = F
     E, Sb = strain_and_stress(grad_u, lame_lambda, shear_modulus)
     if reform_cap != 0:
-        # the strain the law reads: less the jumps of the re-forms capped so far (cap_reform)
+        # the strain the law reads: less the jumps of the re-forms capped so far (reform_energy)
         E = E - strain_offset[i]
         Sb = saint_venant_kirchhoff_stress(E, lame_lambda, shear_modulus)
     psi_b = 0.5 * wp.ddot(Sb, E)
@@ -912,7 +912,7 @@ def reform_energy_density(i: int, h: wp.mat33, L: wp.mat33, cap: int, strain_off
 
 
 @wp.kernel
-def energy_before_reform(
+def reform_energy(
     particle_offset: int,
     neighbour_offsets: wp.array[wp.int32],
     neighbour_indices: wp.array[wp.int32],
@@ -939,19 +939,27 @@ def energy_before_reform(
     friction: float,
     residual_strength: float,
     cap: int,
+    after: int,
+    # outputs (before: energy and strain_before; after: strain_offset)
     strain_offset: wp.array[wp.mat33],
-    # outputs
     energy: wp.array[float],
     strain_before: wp.array[wp.mat33],
 ):
-    """Option release_open: V psi of each particle whose correction is about to be re-formed, with the last
-    step's pairs, interaction factors, correction and crack state at this step's displacement (the stress pass's
-    psi before its slip return and release); -1 elsewhere. compute_stress_fault books the difference to the
-    re-formed value as re-forming energy (as kernels/damage.py does for the particle law). Under reform_cap also
-    the strain it reads there (less its offset), which cap_reform keeps where the re-form would raise psi."""
+    """Option release_open, around a re-form, at the state's displacement and the last crack state.
+    Before it (after = 0): V psi of each particle whose correction is about to be re-formed, with the last
+    step's pairs, interaction factors and correction (the stress pass's psi before its slip return and
+    release), -1 elsewhere; compute_stress_fault books the difference to the re-formed value as re-forming
+    energy (as kernels/damage.py does for the particle law); under reform_cap also the strain it reads.
+    After it (after = 1, reform_cap): a particle whose re-formed correction would raise its energy keeps the
+    strain it read before, its offset taking the jump (module docstring)."""
     i = wp.tid() + particle_offset
-    energy[i] = -1.0
-    if particle_dirty[i] == 0 or released[i] != 0 or interaction[i] <= 0.0:
+    if after == 0:
+        energy[i] = -1.0
+        if particle_dirty[i] == 0 or released[i] != 0:
+            return
+    elif energy[i] < 0.0:
+        return
+    if interaction[i] <= 0.0:
         return
     h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
                             interaction, 1)
@@ -959,53 +967,11 @@ def energy_before_reform(
                                    fault_normal, fault_slip, fault_stage, fault_stage_damage, fault_normal2,
                                    fault_slip1b, fault_slip2, peak_shear, lame_lambda, shear_modulus, friction,
                                    residual_strength)
-    energy[i] = psi * particle_volume[i]
-    if cap != 0:
-        strain_before[i] = E
-
-
-@wp.kernel
-def cap_reform(
-    particle_offset: int,
-    neighbour_offsets: wp.array[wp.int32],
-    neighbour_indices: wp.array[wp.int32],
-    pair_gradient: wp.array[wp.vec3],
-    pair_broken: wp.array[wp.uint8],
-    particle_volume: wp.array[float],
-    particle_correction: wp.array[wp.mat33],
-    displacement: wp.array[wp.vec3],
-    interaction: wp.array[float],
-    damage: wp.array[wp.int32],
-    fault_damage: wp.array[float],
-    fault_normal: wp.array[wp.vec3],
-    fault_slip: wp.array[wp.vec3],
-    fault_stage: wp.array[wp.int32],
-    fault_stage_damage: wp.array[float],
-    fault_normal2: wp.array[wp.vec3],
-    fault_slip1b: wp.array[wp.vec3],
-    fault_slip2: wp.array[wp.vec3],
-    peak_shear: wp.array[float],
-    lame_lambda: float,
-    shear_modulus: float,
-    friction: float,
-    residual_strength: float,
-    energy_before: wp.array[float],
-    strain_before: wp.array[wp.mat33],
-    # outputs
-    strain_offset: wp.array[wp.mat33],
-):
-    """Option reform_cap, right after a re-form: a particle whose re-formed correction would raise its energy
-    at this displacement keeps the strain it read before, its offset taking the jump (module docstring)."""
-    i = wp.tid() + particle_offset
-    if energy_before[i] < 0.0 or interaction[i] <= 0.0:
-        return
-    h = bonded_gradient_sum(i, neighbour_offsets, neighbour_indices, pair_gradient, pair_broken, displacement,
-                            interaction, 1)
-    E, psi = reform_energy_density(i, h, particle_correction[i], 1, strain_offset, damage, fault_damage,
-                                   fault_normal, fault_slip, fault_stage, fault_stage_damage, fault_normal2,
-                                   fault_slip1b, fault_slip2, peak_shear, lame_lambda, shear_modulus, friction,
-                                   residual_strength)
-    if psi * particle_volume[i] > energy_before[i]:
+    if after == 0:
+        energy[i] = psi * particle_volume[i]
+        if cap != 0:
+            strain_before[i] = E
+    elif psi * particle_volume[i] > energy[i]:
         strain_offset[i] = strain_offset[i] + (E - strain_before[i])
 
 
@@ -1024,11 +990,11 @@ def apply_releases(released: wp.array[wp.int32], interaction: wp.array[float]):
     interaction[i] = wp.where(released[i] != 0, 0.0, 1.0)
 
 
-def launch_releases(model, solver, law, state_in, state_out):
-    """Option release_open, at a step's start: the energy of the particles about to be re-formed, then the
-    releases of the last step into the interaction factors (kernels/correction.py re-forms after)."""
+def launch_reform_energy(model, solver, law, state_in, state_out, after: bool):
+    """reform_energy before (after = False) or after the re-form, at state_out's displacement, the crack state
+    of state_in's damage codes."""
     launch_split(
-        energy_before_reform,
+        reform_energy,
         model,
         solver.threads,
         inputs=[model.neighbour_offsets, model.neighbour_indices, model.pair_gradient, solver.pair_broken,
@@ -1037,27 +1003,17 @@ def launch_releases(model, solver, law, state_in, state_out):
                 law.fault_damage, law.fault_normal, law.fault_slip, law.fault_stage, law.fault_stage_damage,
                 law.fault_normal2, law.fault_slip1b, law.fault_slip2, law.fault_peak_shear,
                 model.material.lame_lambda, model.material.shear_modulus, law.friction, law.residual_strength,
-                int(law.reform_cap), law.fault_strain_offset],
-        outputs=[law.energy_before_reform, law.strain_before_reform],
+                int(law.reform_cap), int(after)],
+        outputs=[law.fault_strain_offset, law.energy_before_reform, law.strain_before_reform],
     )
+
+
+def launch_releases(model, solver, law, state_in, state_out):
+    """Option release_open, at a step's start: the energy of the particles about to be re-formed, then the
+    releases of the last step into the interaction factors (kernels/correction.py re-forms after)."""
+    launch_reform_energy(model, solver, law, state_in, state_out, after=False)
     wp.launch(apply_releases, dim=model.particle_count, inputs=[law.fault_released],
               outputs=[solver.particle_interaction], device=model.device)
-
-
-def launch_cap_reform(model, solver, law, state_in, state_out):
-    """Option reform_cap, after launch_releases and the re-form: the strain offsets (cap_reform)."""
-    launch_split(
-        cap_reform,
-        model,
-        solver.threads,
-        inputs=[model.neighbour_offsets, model.neighbour_indices, model.pair_gradient, solver.pair_broken,
-                model.particle_volume, solver.particle_correction, state_out.particle_displacement,
-                solver.particle_interaction, state_in.particle_damage, law.fault_damage, law.fault_normal,
-                law.fault_slip, law.fault_stage, law.fault_stage_damage, law.fault_normal2, law.fault_slip1b,
-                law.fault_slip2, law.fault_peak_shear, model.material.lame_lambda, model.material.shear_modulus,
-                law.friction, law.residual_strength, law.energy_before_reform, law.strain_before_reform],
-        outputs=[law.fault_strain_offset],
-    )
 
 
 @wp.kernel

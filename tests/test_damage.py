@@ -248,7 +248,7 @@ def test_failure_dissipates_the_strain_energy_the_particle_held(device, release_
 
 FRACTURE_ONLY_KERNELS = {
     "particle": {"compute_interaction_factor", "compute_energy_before_reform", "apply_particle_contact"},
-    "fault": {"compute_stress_fault", "energy_before_reform", "apply_releases", "apply_particle_contact"},
+    "fault": {"compute_stress_fault", "reform_energy", "apply_releases", "apply_particle_contact"},
 }
 
 

@@ -236,7 +236,7 @@ class FaultLaw(DamageLaw):
         fault_kernels.launch_releases(solver.model, solver, self, state_in, state_out)
         correction_kernels.launch_correction(solver.model, solver)
         if self.reform_cap:
-            fault_kernels.launch_cap_reform(solver.model, solver, self, state_in, state_out)
+            fault_kernels.launch_reform_energy(solver.model, solver, self, state_in, state_out, after=True)
 
     def add_forces(self, solver, state, dt):
         if self.discrete_bands:
