@@ -857,6 +857,16 @@ def test_resume_refusals(tmp_path):
     (tmp_path / "empty").mkdir()
     (tmp_path / "empty" / "config.json").write_text((out / "config.json").read_text())
     assert_clear_refusal(*cli("run", "--resume", tmp_path / "empty")[::2], "no checkpoint to resume from")
+    # a run written when a setting of the law resolved otherwise (a default changed since: the fault law's
+    # release became the crack band on 2026-12-24) is refused, naming the setting, and left as it was
+    stopped = tmp_path / "stopped"
+    interrupted_at(stopped, 5, {**TINY_UCS, "speed": 4.0})
+    config = json.loads((stopped / "config.json").read_text())
+    config["solver"]["release"] = "linear"
+    (stopped / "config.json").write_text(json.dumps(config))
+    before = sorted((p.name, p.stat().st_mtime_ns) for p in stopped.rglob("*"))
+    assert_clear_refusal(*cli("run", "--resume", stopped)[::2], "release = 'linear' then, 'band' now")
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in stopped.rglob("*")) == before
 
 
 def test_guard_domain_is_generous():

@@ -186,8 +186,27 @@ class Run:
             domain_padding=config.get("domain_padding"),
             _existing_dir=run_dir,
         )
+        # the law's options as they resolve today against those the run was written with: a default that
+        # changed since (the fault law's release, 2026-12-24) would otherwise change the law mid-run
+        recorded, now = config.get("solver", {}), run._solver_settings()
+        changed = sorted(k for k in recorded.keys() & now.keys() if recorded[k] != now[k])
+        if changed:
+            said = ", ".join(f"{k} = {recorded[k]!r} then, {now[k]!r} now" for k in changed)
+            raise ParameterError(f"--resume '{run_dir}': the solver's settings resolve differently from those the run "
+                                 f"was written with ({said}); resume it with the gpdwarp that wrote it "
+                                 f"({config.get('versions', {}).get('gpdwarp', 'its config.json')}), or run it again")
         run._load(path, meta, arrays, recompute_only)
         return run
+
+    def _solver_settings(self) -> dict:
+        """The solver's and its damage law's resolved settings (config.json's "solver")."""
+        return {
+            "damage": self.solver.damage_enabled,
+            "hourglass_alpha": self.solver.hourglass_alpha,
+            "viscosity_alpha": self.solver.viscosity_alpha,
+            "viscosity_beta": self.solver.viscosity_beta,
+            **self.solver.law.settings(),
+        }
 
     def _load(self, path: Path, meta: dict, arrays: dict, recompute_only: bool = False) -> None:
         if meta["model"] != ckpt.model_fingerprint(self.model):
@@ -366,13 +385,7 @@ class Run:
             "frame_interval": self.frame_interval,
             "checkpoint_interval": self.checkpoint_interval,
             "domain_padding": self.guard.domain_padding,
-            "solver": {
-                "damage": self.solver.damage_enabled,
-                "hourglass_alpha": self.solver.hourglass_alpha,
-                "viscosity_alpha": self.solver.viscosity_alpha,
-                "viscosity_beta": self.solver.viscosity_beta,
-                **self.solver.law.settings(),
-            },
+            "solver": self._solver_settings(),
             # what the frames' damage field is (render reads it)
             "damage_law": self.solver.law.describe(),
             "device": str(self.device),
