@@ -43,7 +43,7 @@ E_n the last step's strain: friction into `friction_work`, the rest into the dam
 
 import warp as wp
 
-from gpdwarp.kernels.crack_stress import (BAND_WIDTH_RATIO, STAGE_GRANULAR, STAGE_ONE_CRACK, band_damage,
+from gpdwarp.kernels.crack_stress import (STAGE_GRANULAR, STAGE_ONE_CRACK, band_damage,
                                           band_opening_traction, release_damage, stage_ends, stage_levels,
                                           stage_release, staged_stress)
 from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
@@ -87,8 +87,9 @@ class Cracks:
     strain, damage and opening; the stage (0 one crack, 1 two, 2 granular), its onset [s] and release, the
     second normal, crack 1's slip beside crack 2 and crack 2's slip and opening; a band crack's strength and
     the largest crack-normal tension its rock has read [Pa]; the friction work [J] and the last step's strain;
-    the re-form offset, whether released, and around a re-form the energy [J] and strain before it; and a flag,
-    1 once a crack was released or a band crack begun since the last re-form."""
+    the re-form offset, whether released, and around a re-form the energy [J] and strain before it; a flag,
+    1 once a crack was released or a band crack begun since the last re-form; and whether a band crack was
+    overtaken (its completion then linear from stage_time, step 4)."""
     normal: wp.array[wp.vec3]
     slip: wp.array[wp.vec3]
     damage: wp.array[float]
@@ -109,6 +110,7 @@ class Cracks:
     energy_before: wp.array[float]
     strain_before: wp.array[wp.mat33]
     reform_pending: wp.array[wp.int32]
+    overtaken: wp.array[wp.int32]
 
 
 @wp.func
@@ -244,6 +246,8 @@ def release_stage(i: int, mode: int, onset: float, Sb: wp.mat33, psi_b: float, E
                 t_c = band_opening_traction(f, rock.fracture_energy, rock.lame_lambda + 2.0 * rock.shear_modulus,
                                             rock.band_width)
                 d = wp.max(d, band_damage(cracks.peak_tension[i], f, t_c))
+                if cracks.overtaken[i] != 0:
+                    d = wp.max(d, release_damage(time, cracks.stage_time[i], rock.release_time))
             else:
                 d = wp.max(d, release_damage(time, onset, rock.release_time))
         cracks.damage[i] = d
@@ -259,6 +263,27 @@ def release_stage(i: int, mode: int, onset: float, Sb: wp.mat33, psi_b: float, E
         g = stage_release(g, 1.0 - release_damage(time, cracks.stage_time[i], rock.release_time), psiL, psiO)
     cracks.stage_damage[i] = 1.0 - g
     return g * SL + (1.0 - g) * SO, g * psiL + (1.0 - g) * psiO, g <= 0.0
+
+
+@wp.func
+def overtake_band(i: int, F: wp.mat33, S: wp.mat33, sigma_c: float, time: float, rock: FaultRock, cracks: Cracks,
+                  neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
+                  damage_in: wp.array[wp.int32]):
+    """Step 4b, a band crack still softening: where the particle's stress meets the criterion again on a plane
+    off the crack's own (beyond SECOND_CRACK_MIN_COS), the crack completes linearly over the release time from
+    its damage now (stage_time the schedule's virtual onset), then goes on as a complete crack (step 5). Else a
+    partly softened crack would carry any stress along its plane: the NSCB's last row under the head, cracked
+    along y by the waves before the ligament's crack comes, held 8.7-27 MPa across x (1.2-3.8 times its tensile
+    strength) and the halves together (docs/fracture.md, "Overtaken band cracks"; the multiple fixed crack's
+    threshold angle, de Borst and Nauta 1985)."""
+    if cracks.overtaken[i] != 0 or failure_mode(cauchy_stress(F, S), sigma_c, rock.hb_m, rock.hb_s) == 0:
+        return
+    m2, n_new = fault_plane(i, S, rock.plane_angle, rule_strength(rock, sigma_c), neighbour_offsets, neighbour_indices,
+                            damage_in, cracks.normal)
+    if wp.abs(wp.dot(n_new, cracks.normal[i])) > SECOND_CRACK_MIN_COS:
+        return
+    cracks.overtaken[i] = 1
+    cracks.stage_time[i] = time - cracks.damage[i] * rock.release_time
 
 
 @wp.func
@@ -379,6 +404,9 @@ def compute_stress_fault(
                 else:
                     next_failure(i, F, S, particle_sigma_c[i], time, rock, cracks, neighbour_offsets,
                                  neighbour_indices, damage_in)
+            elif stepping != 0 and first and mode == FAULT_TENSILE and rock.band != 0:
+                overtake_band(i, F, S, particle_sigma_c[i], time, rock, cracks, neighbour_offsets, neighbour_indices,
+                              damage_in)
         if cracks.energy_before[i] >= 0.0:
             # the correction was re-formed (a neighbour released, FaultLaw.end_step): the change at fixed displacement
             reform = reform + psi_reference * V - cracks.energy_before[i]
@@ -403,7 +431,7 @@ def fault_rock(model, law) -> FaultRock:
     rock.friction = law.friction
     rock.plane_angle = law.plane_angle
     rock.fracture_energy = mat.fracture_energy
-    rock.band_width = BAND_WIDTH_RATIO * model.dx
+    rock.band_width = law.band_width * model.dx
     rock.release_time = law.release_time
     rock.band = int(law.band)
     rock.strength_mode = int(law.mode_rule == "strength")

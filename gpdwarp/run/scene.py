@@ -49,7 +49,8 @@ def release_time_param() -> Param:
 
 
 def fault_law_params() -> dict:
-    """A scene's parameters that are options of the fault law (gpdwarp/core/laws/fault.py): `release`, `mode_rule`."""
+    """A scene's parameters that are options of the fault law (gpdwarp/core/laws/fault.py): `release`, `mode_rule`,
+    `band_width`."""
     return {
         "release": Param(None, "", "fault law: how a crack takes its cohesion: band (a tensile crack by its opening, "
                          "G_I per crack area over one particle; a shear crack linearly) or linear (over release_time, "
@@ -59,10 +60,13 @@ def fault_law_params() -> dict:
                            "strength (also where the tension at failure reaches the tensile strength: a Brazilian "
                            "disc's diameter); none = the law's own, griffith (docs/fracture.md, \"The mode in tension\")",
                            kind=str, choices=("griffith", "strength"), optional=True),
+        "band_width": Param(None, "dx", "fault law: the crack band's width h in particle spacings (a tensile crack's "
+                            "opening smeared over h, G_I per band particle's crack area); none = the law's own "
+                            "(docs/fracture.md, \"What a crack dissipates\")", low=0.5, high=4.0, optional=True),
     }
 
 
-FAULT_LAW_OPTIONS = ("release", "mode_rule")
+FAULT_LAW_OPTIONS = ("release", "mode_rule", "band_width")
 
 # Parameters and values a run directory may hold that today's gpdwarp no longer has: (the values that
 # behave as today's code does, the commit that still runs the others). A run written with one of those

@@ -34,6 +34,7 @@ from gpdwarp.core.params import ParameterError
 from gpdwarp.kernels import correction as correction_kernels
 from gpdwarp.kernels import fault as fault_kernels
 from gpdwarp.kernels import forces as force_kernels
+from gpdwarp.kernels.crack_stress import BAND_WIDTH_RATIO
 
 # the release time tau_c in units of dx / c_R (the physical floor of a particle's release, the particle law's).
 # A longer release is a rate effect of its own: at 40 m/s the peak is 319.7 MPa over 10 crossings and 229.6 over
@@ -68,7 +69,7 @@ class FaultLaw(DamageLaw):
     description = ("a crack plane per particle: a tensile crack softens with its opening (G_I per particle) or "
                    "linearly over release_time, then a closed frictional fault; a second crack, then a granular "
                    "point; a complete open crack leaves the sums (Fei and Choo; kernels/fault.py)")
-    options = {"release": "band", "release_time": None, "mode_rule": "griffith"}
+    options = {"release": "band", "release_time": None, "mode_rule": "griffith", "band_width": None}
     releases_particles = True
     damage_title = "crack damage"
     damage_continuous = True
@@ -85,6 +86,13 @@ class FaultLaw(DamageLaw):
         if self.mode_rule not in MODE_RULES:
             raise ParameterError(f"mode_rule = {self.mode_rule!r} is not accepted: one of {', '.join(MODE_RULES)}")
         self.band = self.release == "band"
+        # the crack band's width in dx (kernels/crack_stress.py BAND_WIDTH_RATIO unless set)
+        if self.band_width is None:
+            self.band_width = float(BAND_WIDTH_RATIO)
+        self.band_width = float(self.band_width)
+        if not 0.5 <= self.band_width <= 4.0:
+            raise ParameterError(f"band_width = {self.band_width!r} is not accepted: a width in particle spacings from "
+                                 f"0.5 to 4 (the crack band's h over dx)")
         # the rock's residual friction and Coulomb's plane of it
         self.friction = float(model.material.residual_friction)
         self.plane_angle = coulomb_plane_angle(self.friction)
@@ -97,7 +105,7 @@ class FaultLaw(DamageLaw):
                             ("fault_open", wp.int32), ("friction_work", float), ("fault_last_strain", mat),
                             ("fault_stage", wp.int32), ("fault_stage_time", float), ("fault_stage_damage", float),
                             ("fault_normal2", vec), ("fault_slip1b", vec), ("fault_slip2", vec),
-                            ("fault_open2", wp.int32), ("fault_released", wp.int32),
+                            ("fault_open2", wp.int32), ("fault_released", wp.int32), ("fault_overtaken", wp.int32),
                             ("fault_strain_offset", mat), ("strain_before_reform", mat)):
             setattr(self, name, wp.zeros(n, dtype=dtype, device=d))
         # a band crack's strength and the largest crack-normal tension its rock has read [Pa]
