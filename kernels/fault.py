@@ -24,6 +24,10 @@ compute_stress_fault takes each particle through its stages, in this order:
    friction term.
 4. **Release or band** (`release_stage`): the first crack's d rises, linearly over tau_c = dx / c_R or
    (release = band, tensile cracks) by its opening; a later stage's g by its schedule. At the new slips.
+   A band crack still softening whose particle's stress meets the criterion again on a plane off its own
+   (`overtake_band`) completes linearly over tau_c from its damage then, and goes on as a complete crack
+   (step 5): a partly softened crack must not carry whatever stress its plane does not cut (the multiple
+   fixed crack's threshold angle, de Borst and Nauta 1985; SECOND_CRACK_MIN_COS).
 5. **Second crack or granular point** (`next_failure`): a complete stage whose stress meets the criterion
    again takes a second crack on another plane (stage 1), then becomes a granular point (stage 2). A
    complete open tensile first crack is instead released (`release_crack`): its stress along the plane

@@ -551,15 +551,16 @@ def test_the_crack_band_softens_linearly_with_its_opening_and_dissipates_g_i_per
 
 def test_a_notched_bar_breaks_along_its_notch_under_the_crack_band_and_spends_g_i_per_cracked_particle():
     """The notched bar of gpdwarp.studies.verification pulled apart (500 us) under release = band:
-    measured 75 particles fully cracked (d >= 0.95), all tensile and within 1.5 dx of the notch plane
-    (2.0 layers of the 37.5-particle ligament: the two columns either side of the plane, each reading the
-    other's displacement across the crack, so the band is two particles wide), pieces of 44.0% and 41.3%,
-    and a damage dissipation of 2.61e-2 J: 1.24 G_I per cracked particle's dx^2, 2.48 G_I per ligament area
-    (2.49 at dx 1 mm: docs/fracture.md, "What a crack dissipates"; route (a), the linear release, spends
-    0.06 G_I per ligament area here: no fracture energy). Asserted: the cracked particles tensile within 2 dx
+    measured 72 particles fully cracked (d >= 0.95), all tensile and within 1.5 dx of the notch plane
+    (1.9 layers of the 37.5-particle ligament: the two columns either side of the plane, each reading the
+    other's displacement across the crack, so the band is two particles wide), pieces of 44.2% and 41.2%,
+    and a damage dissipation of 2.49e-2 J: 1.23 G_I per cracked particle's dx^2, 2.36 G_I per ligament area
+    (before band cracks could be overtaken 75, 2.48; 2.49 at dx 1 mm: docs/fracture.md, "What a crack
+    dissipates"; route (a), the linear release, spends 0.06 G_I per ligament area here: no fracture energy;
+    `band_width = 2` 1.06, the next test). Asserted: the cracked particles tensile within 2 dx
     of the plane, 2 pieces of 35-50%, and the dissipation per cracked particle's dx^2 between G_I (each
     complete band crack has spent its G_I dx^2, test above) and 1.3 G_I (the partly softened particles
-    beside them add the rest: 24% measured)."""
+    beside them add the rest: 23% measured)."""
     from gpdwarp.parts.fragments import SeparatedPieceCounter
     from gpdwarp.studies.verification import notched_bar
 
@@ -576,6 +577,30 @@ def test_a_notched_bar_breaks_along_its_notch_under_the_crack_band_and_spends_g_
     assert np.all(host["particle_damage"][crack] == 1)
     assert pieces["5pct"] == 2 and all(0.35 < x < 0.5 for x in pieces["shares"][:2])
     assert 1.0 <= spent <= 1.3
+
+
+@pytest.mark.parametrize("dx", [2.0e-3])
+def test_a_band_two_particles_wide_spends_g_i_per_crack_area_on_the_notched_bar(dx):
+    """The notched bar of the test above under `band_width = 2` (h = 2 dx): the crack between two particle
+    columns is read as strain by both, so the band the lattice localises in is two particles wide, and at h =
+    2 dx each complete band particle spends G_I dx^2 / 2, the two columns G_I per crack area. Measured: 70
+    particles complete (of the ligament's 2 x 37.5 band particles), pieces of 44 and 41%, 1.06 G_I per
+    ligament area (15 x 10 mm); 1.15 at dx 1 mm (docs/fracture.md, "What a crack dissipates"); at h = dx
+    2.36. Asserted: two pieces, and the dissipation per ligament area between 0.9 G_I (the complete band
+    alone, 70 of 75 particles: 0.93) and 1.5 G_I (the issue's bound on a split's damage energy: what the
+    particles beside the band that began to soften spend, 13% here, and a rougher crack's extra area)."""
+    from gpdwarp.parts.fragments import SeparatedPieceCounter
+    from gpdwarp.studies.verification import notched_bar
+
+    r = notched_bar(dx=dx, damage_law="fault", law_options={"release": "band", "band_width": 2.0})
+    model, solver, state = r["model"], r["solver"], r["state"]
+    host = fault_host(solver, state)
+    pieces = SeparatedPieceCounter(model)(solver.law.pair_state(model, host)[0])
+    per_area = r["dissipated"] / (MAT.fracture_energy * 0.015 * 0.010)
+    print(f"complete {(host['fault_damage'] >= 0.95).sum()}, pieces {np.round(pieces['shares'], 3).tolist()}, "
+          f"{per_area:.2f} G_I per ligament area")
+    assert pieces["5pct"] == 2
+    assert 0.9 <= per_area <= 1.5
 
 
 def flying_halves(steps=40, speed=1.0):
@@ -739,3 +764,56 @@ def test_a_band_crack_cuts_the_pairs_across_it_from_its_onset_and_keeps_its_own(
     print(f"pairs cut {broken.sum()}, seeing the crack under an obtuse angle {obtuse.sum()}, its own cut {broken[own].sum()}")
     assert obtuse.sum() > 0 and np.array_equal(broken, obtuse)
     assert not broken[own].any()
+
+
+def overtaken_block(axis: int, steps: int = 240, strain: float = 6.0e-4):
+    """A 6 mm cube at dx 1 mm, every particle a tensile band crack across y a third softened (d = 0.3, its
+    strength the particle's tensile strength, set by hand), stretched homogeneously along `axis` (0: x, 1: y)
+    and shortened half as much along the other of x and y (u = e x_axis - e/2 x_other, e rising linearly to
+    `strain` over `steps` steps, prescribed, at rest). Returns the law's arrays, the final state's Cauchy
+    stress [Pa] and the particles' tensile strengths [Pa]."""
+    from helpers import block
+
+    dx = 1.0e-3
+    model, solver = block((0.006, 0.006, 0.006), dx, "cpu", damage=True, damage_law="fault")
+    law, X = solver.law, model.reference_positions_host.astype(np.float64)
+    a, b = model.state(), model.state()
+    every = np.arange(model.particle_count)
+    law.set_cracks(a, every, (0.0, 1.0, 0.0), 0.3)
+    a.particle_damage.assign(np.full(model.particle_count, int(fk.FAULT_TENSILE), np.int32))
+    strength = model.particle_sigma_c.numpy().astype(np.float64) * MAT.tensile_strength_ratio
+    law.fault_threshold.assign(strength.astype(np.float32))
+    law.fault_driving.assign(strength.astype(np.float32))
+    solver.reset_caches(a)
+    dt = solver.stable_time_step()
+    for k in range(steps):
+        u = np.zeros_like(X)
+        e = strain * (k + 1) / steps
+        u[:, axis] = e * (X[:, axis] - X[:, axis].mean())
+        u[:, 1 - axis] = -0.5 * e * (X[:, 1 - axis] - X[:, 1 - axis].mean())
+        a.particle_displacement.assign(u.astype(np.float32))
+        a.particle_velocity.zero_()
+        a.force_valid = False
+        solver.step(a, b, dt)
+        a, b = b, a
+    return fault_host(solver, a), a.particle_stress.numpy().astype(np.float64), strength
+
+
+def test_a_softening_band_crack_overtaken_off_its_plane_completes_and_stops_carrying_that_tension():
+    """A band crack across y, a third softened, pulled across x to 6e-4 and pressed across y (overtaken_block;
+    E e = 19 MPa, 2.8 times the tensile strength, the crack closed): its particle's stress meets the criterion
+    off the crack's plane, so the crack completes over the release time (kernels/fault.py overtake_band) and a
+    second crack across x takes the tension. Without the rule the particles carried 18 MPa across x at d 0.3
+    (2.5-2.8 times their tensile strength, measured; the NSCB's top row, docs/fracture.md). Asserted: every
+    particle overtaken, complete (d = 1) and on its second crack, and the tension across x below the
+    particles' tensile strength (measured: none left, the second crack open). Pulled along y instead, across
+    the crack's own plane, nothing is overtaken: the band softens it by its opening (median d 0.64)."""
+    host, S, strength = overtaken_block(axis=0)
+    print(f"across x: overtaken {host['fault_overtaken'].mean():.2f}, complete {(host['fault_damage'] >= 1).mean():.2f}, "
+          f"second crack {(host['fault_stage'] >= 1).mean():.2f}, largest sigma_xx / sigma_t {(S[:, 0, 0] / strength).max():.3f}")
+    assert np.all(host["fault_overtaken"] == 1) and np.all(host["fault_damage"] >= 1.0)
+    assert np.all(host["fault_stage"] >= 1)
+    assert np.all(S[:, 0, 0] < strength)
+    host, S, strength = overtaken_block(axis=1)
+    print(f"across y: overtaken {host['fault_overtaken'].mean():.2f}, median d {np.median(host['fault_damage']):.2f}")
+    assert not host["fault_overtaken"].any()

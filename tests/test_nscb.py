@@ -7,9 +7,9 @@ the loading point no faster than the Rayleigh wave, and the disc splits in two h
 Weibull seeds, since a single heterogeneous specimen is one draw, in two set-ups: between split
 Hopkinson bars under the fault law's linear release (`release = linear`: the scene's defaults but the
 release) and the rigid head under the particle law. The scene as it comes (the crack band, at dx 1 mm)
-splits the disc (test_the_scene_as_it_comes_splits_the_disc_into_two_halves_from_the_notch_tip); at this
-spacing the band does not (test_the_crack_band_splits_the_coarse_disc, a strict xfail: a known limitation), but it
-does under `mode_rule = strength` at 1.5 and 2.5 mm (test_the_strength_mode_rule_splits_the_disc_at_coarser_spacings).
+splits the disc (test_the_scene_as_it_comes_splits_the_disc_into_two_halves_from_the_notch_tip), and so it does
+at 1.5 mm and at this spacing (test_the_default_law_splits_the_disc_at_coarser_spacings), under `mode_rule =
+strength` too (test_the_strength_mode_rule_splits_the_coarse_disc).
 """
 
 import math
@@ -257,43 +257,42 @@ def split_from_the_notch_tip(run, s) -> None:
 
 def test_the_scene_as_it_comes_splits_the_disc_into_two_halves_from_the_notch_tip():
     """`gpdwarp run nscb` at its defaults: the crack band between split Hopkinson bars at dx 1 mm (19440
-    particles, about 2500 steps to the split, which stops the run; 3.5 minutes on one core, the suite's
+    particles, about 1600 steps to the split, which stops the run; 2 minutes on one core, the suite's
     longest test). Measured: the first failure 0.5 mm (half a spacing) from the notch tip at 20.5 us, the
-    failures of its first 2 us within 3 dx of the tip all tensile, the crack across the ligament at 93 us,
-    two halves of 45.0 and 44.5% of the disc at 202 us (a 20-particle chip under the head besides), 18.8%
-    of the particles failed, the ledger within +0.10..+0.24%. Asserted: split_from_the_notch_tip, and at most 25%
-    failed (the band's damage beside the crack, against the rigid head's 39%)."""
+    failures of its first 2 us within 3 dx of the tip all tensile, the crack across the ligament at 89 us,
+    two halves of 46.1 and 45.5% of the disc at 130 us, 12.9% of the particles failed, the ledger within
+    +0.10..+0.29% (before band cracks could be overtaken, kernels/fault.py overtake_band: the split at 202 us,
+    18.8% failed). Asserted: split_from_the_notch_tip, and at most 25% failed (the band's damage beside the
+    crack, against the rigid head's 39%)."""
     run = Run(NSCB({}), None, quiet=True)
     s = run.execute()
     split_from_the_notch_tip(run, s)
     assert s["damaged_fraction"] <= 0.25
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation: the crack band (the default release) spreads through "
-                   "the disc at dx 2.5 mm between bars (86% cracked, one piece of 69% at the 300 us cap); it splits "
-                   "it at 1 mm, the scene's default, and at 2.5 mm under mode_rule = strength (docs/fracture.md, known "
-                   "limitations)")
-def test_the_crack_band_splits_the_coarse_disc():
-    """The scene's defaults (the crack band, between bars) at this module's dx 2.5 mm, seed 1: two halves
-    of at least 10% of the disc each. Measured: no split by the 300 us cap, 86% of the particles cracked,
-    78% in tension, one piece of 69% (at dx 1.5 mm 21% cracked, one piece of 88%; at 1 mm the halves,
-    45.0 and 44.5%, at 202 us). Should it pass, the band has learnt to localise on a coarse lattice."""
-    run = Run(NSCB({"dx": DX, "seed": 1}), None, quiet=True)
-    s = run.execute()
-    assert s["split_time"] is not None and s["fragments"] == 2
-
-
 @pytest.mark.parametrize("dx", [1.5e-3, DX])
-def test_the_strength_mode_rule_splits_the_disc_at_coarser_spacings(dx):
+def test_the_default_law_splits_the_disc_at_coarser_spacings(dx):
+    """The scene's defaults at dx 1.5 and 2.5 mm, seed 1: split_from_the_notch_tip, and at most 30% of the
+    particles failed. Measured: at 1.5 mm halves of 43.6 and 43.3% at 105 us, 18.6% failed; at 2.5 mm halves
+    of 42.8 and 41.5% at 139 us, 25.0% failed (seed 2: 42.8 / 41.4%, 25.3%; seed 3: 40.0 / 39.0% at 188 us
+    with 57% failed, the crack arrested on its 8 cells of ligament and the disc reloaded). Before band cracks
+    could be overtaken (kernels/fault.py overtake_band) neither coarser disc split: the last row under the head,
+    cracked along y by the waves before the ligament's crack came, carried 8.7-27 MPa across x (1.2-3.8 times
+    its tensile strength) at d 0.06-0.88 and held the halves together to the 300 us cap (one piece of 88% at
+    1.5 mm, 69% with 86% cracked at 2.5 mm). The 30% bound: the coarse lattice's band damage beside the crack,
+    twice the dx 1 mm disc's 13%, with margin for the seed-1 run's 25%."""
+    run = Run(NSCB({"dx": dx, "seed": 1}), None, quiet=True)
+    s = run.execute()
+    split_from_the_notch_tip(run, s)
+    assert s["damaged_fraction"] <= 0.30
+
+
+def test_the_strength_mode_rule_splits_the_coarse_disc():
     """The scene's defaults but `mode_rule = strength` (a failure whose tension reaches the tensile strength is
-    tensile; kernels/fault.py, step 2) at dx 1.5 and 2.5 mm, seed 1: split_from_the_notch_tip. Measured: at 1.5
-    mm two halves of 45.2 and 44.8% at 120 us with 14% of the particles failed; at 2.5 mm halves of 41.2% each
-    at 210 us with 71% failed (seeds 2 and 3 split too, with 68%: on 8 cells of ligament the band's damage
-    widens beside the crack, which the test does not bound); at 1 mm (the default dx) halves of 46.1 and 45.3%
-    at 178 us, 14.7% failed. Under Griffith's rule alone (the default) neither coarser disc splits
-    (test_the_crack_band_splits_the_coarse_disc): the failures in the compressed half of the ligament come out
-    shear, released with no fracture energy."""
-    run = Run(NSCB({"dx": dx, "seed": 1, "mode_rule": "strength"}), None, quiet=True)
+    tensile; kernels/fault.py, step 2) at dx 2.5 mm, seed 1: split_from_the_notch_tip. Measured: the same run as
+    the default's to the digit (halves of 42.8 and 41.5% at 139 us, 25.0% failed): the NSCB's failures lie in
+    Griffith's tensile regime (docs/fracture.md, "The mode in tension")."""
+    run = Run(NSCB({"dx": DX, "seed": 1, "mode_rule": "strength"}), None, quiet=True)
     s = run.execute()
     split_from_the_notch_tip(run, s)
 

@@ -11,7 +11,9 @@ cohesion (`release`):
 
 - `band` (the default): a tensile crack softens with its opening over a band of one particle, spending the
   rock's G_I per crack area (Bazant and Oh 1983), and cuts its neighbours' pairs across it from its onset;
-  a shear crack as under `linear`;
+  a shear crack as under `linear`; a band crack still softening whose particle meets the criterion again
+  on another plane completes over `release_time` (overtaken: it must not carry what its plane does not cut);
+  its width `band_width` (in dx) is an option;
 - `linear`: d rises from 0 to 1 over `release_time` (dx / c_R, the time a crack at the Rayleigh speed takes
   to cross a particle), no fracture energy.
 
@@ -172,7 +174,8 @@ class FaultLaw(DamageLaw):
     def output_arrays(self):
         return {"fault_damage": self.fault_damage.numpy(), "fault_open": self.fault_open.numpy(),
                 "fault_normal": self.fault_normal.numpy(), "fault_slip": self.fault_slip.numpy(),
-                "friction_work": self.friction_work.numpy(), "fault_stage": self.fault_stage.numpy()}
+                "friction_work": self.friction_work.numpy(), "fault_stage": self.fault_stage.numpy(),
+                "fault_overtaken": self.fault_overtaken.numpy()}
 
     # ---------------------------------------------------------------- hand-made states
 
