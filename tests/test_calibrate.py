@@ -77,7 +77,7 @@ def test_calibrate_the_granite_to_its_ucs_and_uts(tmp_path):
 def test_calibrate_says_when_the_disc_does_not_follow_the_particles_tensile_strength(tmp_path):
     """The same granite with its UTS, 10 MPa, under mode_rule = strength: its disc's failures are tensile, and
     under their crack band a 50 mm disc of this rock is a fracture test, not a strength test: its
-    characteristic length E G_I / UTS^2 is 22.5 mm (K_IC 1.5 MPa m^0.5) and the band spends about 2.5 G_I
+    characteristic length E G_I / UTS^2 is 22.5 mm (K_IC 1.5 MPa m^0.5) and the band spends about 2.4 G_I
     per crack area, so the disc's sigma_t barely moves with the particles' tensile strength
     (measured at dx 5 mm: 17.5 and 17.7 MPa as the criterion's tension fell from 10.0 to 5.7 MPa; at the scenes'
     dx 2 / 2.5 mm 14.8, 13.8 and 14.4 MPa as m went from 20 to 63). Asserted: calibrate stops once the disc has

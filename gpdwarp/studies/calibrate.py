@@ -190,7 +190,7 @@ def calibrate(overrides: dict, out: Path, *, tolerance: float = 0.02, max_runs: 
                      f"went from {_tensile(a.sigma_c, a.hb_m, s) / 1e6:.3g} to {_tensile(b.sigma_c, b.hb_m, s) / 1e6:.3g} "
                      f"MPa and the disc's sigma_t from {a.uts / 1e6:.4g} to {b.uts / 1e6:.4g} MPa. Under the crack band "
                      f"the disc's strength is set by the rock's fracture energy where its characteristic length E G_I / "
-                     f"UTS^2 ({1e3 * lch:.3g} mm here; the band spends about 2.5 G_I per crack area on this lattice, "
+                     f"UTS^2 ({1e3 * lch:.3g} mm here; the band spends about 2.4 G_I per crack area on this lattice, "
                      f"docs/fracture.md) is not small against the disc's diameter ({1e3 * disc_p_diameter:.3g} mm): "
                      f"leave out uts (m then comes from m_i)")
             break
