@@ -9,6 +9,7 @@ failed at the end and by distance from the loaded diameter, and the separated pi
 
     python docs/experiments/disc_rods.py 2.5e-3                  # rods of 2.5 mm radius, the scene's defaults
     python docs/experiments/disc_rods.py 2.5e-3 "dx=1.25e-3"     # about 2 minutes on one core
+    python docs/experiments/disc_rods.py --smoke                 # dx 5 mm for 40 us, a few seconds
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from gpdwarp.core.model import Cylinder, ModelBuilder
 from gpdwarp.core.params import parse_assignments
 from gpdwarp.run.runner import Run
 
+SMOKE = (5.0e-3, "dx=5e-3 time_cap=40e-6")
 BANDS = ((0.0, 0.1), (0.1, 0.2), (0.2, 0.3), (0.3, 0.4), (0.4, 0.6), (0.6, 1.01))
 
 
@@ -59,9 +61,12 @@ def disc_between_rods(rod_radius: float):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("rod_radius", type=float, help="the rods' radius [m]")
+    ap.add_argument("rod_radius", type=float, nargs="?", default=2.5e-3, help="the rods' radius [m] (2.5e-3)")
     ap.add_argument("case", nargs="?", default="", help='the scene\'s parameters, e.g. "dx=1.25e-3"')
+    ap.add_argument("--smoke", action="store_true", help=f"rods of {SMOKE[0]:g} m, {SMOKE[1]}")
     args = ap.parse_args(argv)
+    if args.smoke:
+        args.rod_radius, args.case = SMOKE
     brazilian_scene.disc_between_platens = disc_between_rods(args.rod_radius)
     scene = brazilian_scene.Brazilian(parse_assignments(args.case.split()))
     s = Run(scene, None, quiet=True).execute()
@@ -69,12 +74,15 @@ def main(argv=None) -> int:
     x = scene.off_diameter / (0.5 * scene.p["diameter"])
     print(f"rods of radius {args.rod_radius * 1e3:g} mm, case '{args.case}': sigma_t {s['tensile_strength'] / 1e6:.2f} "
           f"MPa ({s.get('tensile_strength_over_centre_strength', float('nan')):.2f} of the centre strength for its "
-          f"contact of {s['contact_width'] * 1e3:.1f} mm), first failures {100 * s['first_failures_tensile']:.0f}% "
-          f"tensile; failed {100 * s['damaged_fraction']:.1f}% ({100 * s['damage_near_diameter']:.0f}% of it within "
+          f"contact of {s['contact_width'] * 1e3:.1f} mm), first failures {100 * (s.get('first_failures_tensile') or 0.0):.0f}% "
+          f"tensile; failed {100 * s['damaged_fraction']:.1f}% ({100 * (s.get('damage_near_diameter') or 0.0):.0f}% of it within "
           f"0.2 R of the diameter); separated pieces {np.round(s.get('piece_shares_separated_at_end') or [], 3).tolist()}; "
           f"ledger {100 * s['energy_balance_error_min']:+.2f}..{100 * s['energy_balance_error_max']:+.2f}%")
-    print("failed by |x| / R: " + ", ".join(f"{lo:g}-{min(hi, 1.0):g} {100 * np.mean(code[(x >= lo) & (x < hi)] != 0):.0f}%"
-                                              for lo, hi in BANDS))
+    shares = []
+    for lo, hi in BANDS:
+        band = (x >= lo) & (x < hi)
+        shares.append(f"{lo:g}-{min(hi, 1.0):g} " + (f"{100 * np.mean(code[band] != 0):.0f}%" if band.any() else "-"))
+    print("failed by |x| / R: " + ", ".join(shares))
     return 0
 
 
