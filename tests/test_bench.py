@@ -33,12 +33,12 @@ def test_bench_reports_every_kernel_and_keeps_hand_written_notes(tmp_path):
     assert floor < r["bytes_per_particle"] < 3 * floor
     # the fault law's crack state on top, per particle (kernels/fault.py Cracks): normals, slips and
     # second-crack vectors (5 vec3, 60 B), the last strain (mat33, 36 B), damage, open flags, friction work,
-    # stage, its time and damage, the second crack's open flag, the release flag and the energy before a
-    # re-forming (9 x 4 B), the continuum's forces around a re-forming (vec3, 12 B, FaultLaw.end_step), the
-    # crack band's strength and largest crack-normal tension (2 x 4 B), the re-form offset and the strain
-    # before a re-form (2 mat33, 72 B); less the particle law's energy before a re-forming (4 B): 220 B
+    # stage, its time and damage, the second crack's open flag, the release and overtaken flags and the energy
+    # before a re-forming (10 x 4 B), the continuum's forces around a re-forming (vec3, 12 B, FaultLaw.end_step),
+    # the crack band's strength and largest crack-normal tension (2 x 4 B), the re-form offset and the strain
+    # before a re-form (2 mat33, 72 B); less the particle law's energy before a re-forming (4 B): 224 B
     extra = r["fault_law_bytes_per_particle"] - r["bytes_per_particle"]
-    assert extra == pytest.approx(220.0, abs=1.0)
+    assert extra == pytest.approx(224.0, abs=1.0)
     print(f"7.5k: fault-law step {r['fault_law_over_particle_law_step']:.2f} x the particle law's, +{extra:.0f} B/particle")
     print(f"7.5k: {r['fracture_particle_steps_per_second'] / 1e6:.2f} M particle-steps/s, "
           f"{r['bytes_per_particle']:.0f} B/particle (floor of the count {floor:.0f})")

@@ -33,8 +33,8 @@ def tiny_run(tmp_path_factory):
 @pytest.fixture(scope="module")
 def crack_run(tmp_path_factory):
     """nscb on the rigid head under the default law (the fault law's crack band, since 2026-12-24) at dx = 2.5 mm
-    to its end: 1232 particles, 48 frames, the last with 967 cracks (853 tensile, 114 shear) in
-    frames/cracks_NNNNNN.vtu; a few seconds."""
+    to its end: 1232 particles, 31 frames, the last with 603 cracks (556 tensile, 47 shear) in
+    frames/cracks_NNNNNN.vtu; a few seconds (967 cracks, 114 shear, before band cracks could be overtaken)."""
     from gpdwarp.run.runner import Run
     from gpdwarp.scenarios import get_scene
 
@@ -276,12 +276,12 @@ def test_crack_faces_are_drawn_in_their_planes_by_mode(crack_run, tiny_run, tmp_
             legend_only = _crack_pixels(r.render(F.read_frame(frames[0].path), view, 0.0,
                                                  cracks=F.read_cracks(frames[0])))
             assert max(legend_only) < 0.002 * pixels, (view, legend_only)
-        # measured (200 x 200): tensile 0.40%, 2.37%, 0.09% of the pixels in the front, oblique and cut views (the
-        # ligament's crack is seen edge-on from the front), shear 59, 457 and 6 pixels (114 shear cracks under
-        # the head): half of each sum over the views
+        # measured (200 x 200): tensile 96, 785 and 13 pixels in the front, oblique and cut views (the ligament's
+        # crack is seen edge-on from the front), shear 6, 109 and 5 pixels (47 shear cracks under the head): half
+        # of each sum over the views
         print("crack-face pixels (tensile, shear) per view:", faces)
-        assert sum(t for t, _ in faces.values()) > 0.5 * 0.0286 * pixels
-        assert sum(m for _, m in faces.values()) > 0.5 * 522
+        assert sum(t for t, _ in faces.values()) > 0.5 * 894
+        assert sum(m for _, m in faces.values()) > 0.5 * 120
         assert r.plotter.actors["intact"].GetProperty().GetOpacity() == pytest.approx(F.PAIR_INTACT_OPACITY)
         r.render(mesh, "front", last.time, cracks=cracks)
         damaged = r.plotter.actors["damaged"]
@@ -309,8 +309,8 @@ def test_crack_faces_are_drawn_in_their_planes_by_mode(crack_run, tiny_run, tmp_
         for frame in chosen:
             assert iio.imread(F.frame_png(out, view, frame)).shape[:2] == (160, 160)
         cli_faces.append(_crack_pixels(iio.imread(F.frame_png(out, view, last))))
-    # measured (160 x 160): tensile 0.38%, 2.37%, 0.04% of the pixels, shear 34, 302, 9 pixels: half of each sum
-    assert sum(t for t, _ in cli_faces) > 0.5 * 0.0279 * 160 * 160 and sum(m for _, m in cli_faces) > 0.5 * 345, cli_faces
+    # measured (160 x 160): tensile 51, 522 and 7 pixels, shear 3, 70 and 3 pixels: half of each sum
+    assert sum(t for t, _ in cli_faces) > 0.5 * 580 and sum(m for _, m in cli_faces) > 0.5 * 76, cli_faces
     strip = iio.imread(out / "strip.png")  # at the run's five events (events.json)
     assert strip.shape[:2] == (3 * 160, 5 * 160)
     # the last column, the load at 30% of the peak: faces of both modes (measured: tensile 0.61% of a 160 x 160
