@@ -212,6 +212,17 @@ def test_a_law_option_belongs_to_its_law():
         GPDSolver(model, damage=True, damage_law="nonesuch")
 
 
+def test_the_band_width_belongs_to_the_crack_band():
+    """band_width is the crack band's h: the CLI refuses it under release = linear (exit 2, naming both) and
+    outside 0.5-4 spacings (the parameter's range), and takes it under the band."""
+    code, _, err = cli("validate", "nscb", "--set", "release=linear", "--set", "band_width=2")
+    assert code == 2 and "band_width" in err and "release = band" in err
+    code, _, err = cli("validate", "nscb", "--set", "band_width=5")
+    assert code == 2 and "band_width" in err and "0.5 <= value <= 4" in err
+    code, _, err = cli("validate", "nscb", "--set", "band_width=2")
+    assert code == 0, err
+
+
 def test_the_host_platen_ramp_is_the_kernels_own():
     """Plane.travel (host, what the probes report) and ramped_travel on the device (what the platen
     does) agree: to float32 round-off, 2 ulp of the travel."""

@@ -89,6 +89,9 @@ class FaultLaw(DamageLaw):
             raise ParameterError(f"mode_rule = {self.mode_rule!r} is not accepted: one of {', '.join(MODE_RULES)}")
         self.band = self.release == "band"
         # the crack band's width in dx (kernels/crack_stress.py BAND_WIDTH_RATIO unless set)
+        if self.band_width is not None and not self.band:
+            raise ParameterError(f"band_width = {self.band_width!r} is not accepted with release = {self.release!r}: it "
+                                 f"is the crack band's width, an option of release = band only")
         if self.band_width is None:
             self.band_width = float(BAND_WIDTH_RATIO)
         self.band_width = float(self.band_width)
