@@ -796,6 +796,43 @@ def test_resume_is_bit_identical_around_the_onset_of_damage(tmp_path, law, loadi
             assert differ == [] and same_history, (k, differ)
 
 
+# each scene at a tiny size and a short time (a few hundred steps)
+RESUMED_SCENES = {
+    "ucs": {**TINY_UCS, "speed": 4.0},
+    "brazilian": {"dx": 5.0e-3, "speed": 3.0, "time_cap": 60.0e-6},
+    "nscb": {"dx": 5.0e-3, "time_cap": 40.0e-6},
+    "triaxial": {"dx": 5.0e-3, "diameter": 0.025, "height": 0.05, "confining_pressure": 10.0e6, "speed": 5.0,
+                 "strain_cap": 2.0e-3},
+    "ucs-elastic": {"dx": 5.0e-3, "strain_end": 1.0e-4},
+}
+
+
+@pytest.mark.parametrize("name", sorted(RESUMED_SCENES))
+def test_every_scene_resumes_from_its_checkpoint_to_the_same_figures(name, tmp_path):
+    """Every scene's run stopped at a periodic checkpoint (the one before the last, as a run killed there leaves
+    it) resumes through Run.resume to the uninterrupted run's summary, every figure but the wall clock's equal:
+    what the checkpoint holds of the scene's probes comes back. (The Brazilian disc's probe holds its
+    Placement, a frozen dataclass that the restore once tried to assign into: resuming it raised
+    FrozenInstanceError.)"""
+    from gpdwarp.scenarios import get_scene
+
+    params = RESUMED_SCENES[name]
+    whole = tmp_path / "whole"
+    expected = Run(get_scene(name)(params), whole, quiet=True, checkpoint_interval=10.0e-6).execute()
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    for f in ("config.json", "history.csv", "events.json"):
+        if (whole / f).exists():
+            (cut / f).write_bytes((whole / f).read_bytes())
+    (cut / ckpt.CHECKPOINT_NAME).write_bytes((whole / ckpt.PREVIOUS_NAME).read_bytes())
+    (cut / "summary.json").write_text('{"status": "interrupted"}\n')
+    resumed = Run.resume(cut, quiet=True).execute()
+    timing = {"wall_seconds", "particle_steps_per_second", "resumes"}
+    differ = sorted(k for k in expected if k not in timing and json.dumps(expected[k], default=float)
+                    != json.dumps(resumed.get(k), default=float))
+    assert resumed["resumes"] and not differ, differ
+
+
 def test_sigint_checkpoints_after_the_step_and_exits_130(tmp_path):
     """A real SIGINT (Ctrl-C) to this process at step 30: the handler lets the step finish,
     the run checkpoints at step 30, marks summary.json interrupted and raises RunInterrupted

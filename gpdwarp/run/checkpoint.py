@@ -110,10 +110,16 @@ _SKIP_CLASSES = {"Model", "GPDSolver", "State", "FragmentCounter", "Material", "
                  "SeparatedPieceCounter"}
 
 
+def _frozen(value) -> bool:
+    """A frozen dataclass (a Placement): immutable, so the scene rebuilt from config.json holds the same one."""
+    return dataclasses.is_dataclass(value) and not isinstance(value, type) and value.__dataclass_params__.frozen
+
+
 def _is_project_object(value) -> bool:
     module = type(value).__module__ or ""
     return (
         hasattr(value, "__dict__") and module.split(".")[0] == "gpdwarp" and type(value).__name__ not in _SKIP_CLASSES
+        and not _frozen(value)
     )
 
 
@@ -144,7 +150,8 @@ def restore(obj, tree: dict, arrays) -> None:
     for name, node in tree.items():
         if isinstance(node, dict) and "__object__" in node:
             target = getattr(obj, name, None)
-            if target is not None:
+            # a frozen one (a checkpoint written before they were left out) is the rebuilt scene's already
+            if target is not None and not _frozen(target):
                 restore(target, node["__object__"], arrays)
         elif name == "p" and isinstance(getattr(obj, name, None), dict):
             # a scene's parameters: one added since the checkpoint was written keeps the default it resolved to
