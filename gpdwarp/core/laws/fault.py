@@ -189,7 +189,7 @@ class FaultLaw(DamageLaw):
         normals = np.broadcast_to(np.asarray(normal, np.float64), (len(particles), 3))
         for array, value in ((state.particle_damage, int(fault_kernels.FAULT_SHEAR)), (state.particle_damage_time, 0.0),
                              (self.fault_normal, normals / np.linalg.norm(normals, axis=1)[:, None]),
-                             (self.fault_damage, damage), (self.fault_slip, 0.0)):
+                             (self.fault_damage, damage), (self.fault_slip, 0.0), (self.fault_overtaken, 0)):
             host = array.numpy().copy()  # a copy on any device, assigned back
             host[particles] = value
             array.assign(host)
