@@ -275,7 +275,8 @@ def test_the_default_law_splits_the_disc_at_coarser_spacings(dx):
     """The scene's defaults at dx 1.5 and 2.5 mm, seed 1: split_from_the_notch_tip, and at most 30% of the
     particles failed. Measured: at 1.5 mm halves of 43.6 and 43.3% at 105 us, 18.6% failed; at 2.5 mm halves
     of 42.8 and 41.5% at 139 us, 25.0% failed (seed 2: 42.8 / 41.4%, 25.3%; seed 3: 40.0 / 39.0% at 188 us
-    with 57% failed, the crack arrested on its 8 cells of ligament and the disc reloaded). Before band cracks
+    with 57% failed: two partly softened band cracks in the top rows hold the halves at zero load until the
+    disc is loaded again at 175 us, docs/fracture.md, "Overtaken band cracks"). Before band cracks
     could be overtaken (kernels/fault.py overtake_band) neither coarser disc split: the last row under the head,
     cracked along y by the waves before the ligament's crack came, carried 8.7-27 MPa across x (1.2-3.8 times
     its tensile strength) at d 0.06-0.88 and held the halves together to the 300 us cap (one piece of 88% at
