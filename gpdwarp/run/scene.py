@@ -5,6 +5,7 @@ from __future__ import annotations
 from gpdwarp.core.geometry import AXIS_NAMES, Placement
 from gpdwarp.core.heterogeneity import STRENGTH_SCALINGS, weibull_scale, weibull_strength
 from gpdwarp.core.laws import DAMAGE_LAWS, DEFAULT_DAMAGE_LAW, law_class
+from gpdwarp.core.laws.fault import BAND_WIDTHS
 from gpdwarp.core.params import Param, ParameterError, resolve
 from gpdwarp.core.rocks import DEFAULT_ROCK, ROCK_PARAMS, rock_material
 
@@ -62,7 +63,8 @@ def fault_law_params() -> dict:
                            kind=str, choices=("griffith", "strength"), optional=True),
         "band_width": Param(None, "dx", "fault law: the crack band's width h in particle spacings (a tensile crack's "
                             "opening smeared over h, G_I per band particle's crack area); none = the law's own "
-                            "(docs/fracture.md, \"What a crack dissipates\")", low=0.5, high=4.0, optional=True),
+                            "(docs/fracture.md, \"What a crack dissipates\")", low=BAND_WIDTHS[0], high=BAND_WIDTHS[1],
+                            optional=True),
     }
 
 

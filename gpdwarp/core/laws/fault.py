@@ -44,6 +44,8 @@ from gpdwarp.kernels.crack_stress import BAND_WIDTH_RATIO
 RELEASE_CROSSINGS = 1.0
 # how a crack takes its cohesion (module docstring)
 RELEASES = ("band", "linear")
+# the band widths accepted, in dx (the scenes' band_width parameter takes the same range)
+BAND_WIDTHS = (0.5, 4.0)
 # a failure's mode (kernels/fault.py, step 2): griffith, tensile in Griffith's regime only (the default, chosen by the
 # scorecard: docs/fracture.md, "The mode in tension"); strength, also where the tension reaches the tensile strength
 MODE_RULES = ("griffith", "strength")
@@ -95,9 +97,9 @@ class FaultLaw(DamageLaw):
         if self.band_width is None:
             self.band_width = float(BAND_WIDTH_RATIO)
         self.band_width = float(self.band_width)
-        if not 0.5 <= self.band_width <= 4.0:
+        if not BAND_WIDTHS[0] <= self.band_width <= BAND_WIDTHS[1]:
             raise ParameterError(f"band_width = {self.band_width!r} is not accepted: a width in particle spacings from "
-                                 f"0.5 to 4 (the crack band's h over dx)")
+                                 f"{BAND_WIDTHS[0]:g} to {BAND_WIDTHS[1]:g} (the crack band's h over dx)")
         # the rock's residual friction and Coulomb's plane of it
         self.friction = float(model.material.residual_friction)
         self.plane_angle = coulomb_plane_angle(self.friction)
