@@ -47,9 +47,9 @@ E_n the last step's strain: friction into `friction_work`, the rest into the dam
 
 import warp as wp
 
-from gpdwarp.kernels.crack_stress import (STAGE_GRANULAR, STAGE_ONE_CRACK, band_damage,
-                                          band_opening_traction, release_damage, stage_ends, stage_levels,
-                                          stage_release, staged_stress)
+from gpdwarp.kernels.crack_stress import (CRITERION_TENSION_STEPS, STAGE_GRANULAR, STAGE_ONE_CRACK, band_damage,
+                                          band_opening_traction, crack_stress, release_damage, softened_fraction,
+                                          stage_ends, stage_levels, stage_release, staged_stress)
 from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
 from gpdwarp.kernels.launch import launch_split
 from gpdwarp.kernels.material import cauchy_stress, failure_mode, saint_venant_kirchhoff_stress
@@ -70,7 +70,9 @@ SECOND_CRACK_MIN_COS = 0.866
 class FaultRock:
     """What a stress pass reads of the rock and the law: elasticity [Pa], the criterion's m and s, the
     uniaxial tensile strength over sigma_c, the crack friction mu_r and its plane's angle beta [rad], G_I
-    [J/m^2], the band's width [m], the release time [s], and whether tensile cracks soften as a band."""
+    [J/m^2], the band's width [m], the release time [s], whether tensile cracks soften as a band, the mode rule
+    (1: strength) and the band's strength (1: criterion, its traction capped by the criterion's tension at
+    the stress along its plane now; 0: onset)."""
     lame_lambda: float
     shear_modulus: float
     hb_m: float
@@ -83,6 +85,7 @@ class FaultRock:
     release_time: float
     band: int
     strength_mode: int
+    band_strength: int
 
 
 @wp.struct
@@ -234,8 +237,55 @@ def friction_stage(i: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, E_last: wp.m
 
 
 @wp.func
-def release_stage(i: int, mode: int, onset: float, Sb: wp.mat33, psi_b: float, E: wp.mat33, time: float,
-                  stepping: int, rock: FaultRock, cracks: Cracks):
+def criterion_tension(F: wp.mat33, S: wp.mat33, n: wp.vec3, sigma_c: float, hb_m: float, hb_s: float,
+                      ceiling: float):
+    """The largest traction x in [0, ceiling] [Pa] across the plane of normal n that the particle's 3D Hoek-Brown
+    criterion allows with the rest of its tension-positive stress S [Pa] held: S + (x - n.S.n) n n inside the
+    surface (0 where the stress along the plane fails the rock with no tension across it, ceiling where the
+    whole range is inside). The surface is convex, so along x the allowed set is one interval: bisection."""
+    nn = wp.outer(n, n)
+    base = S - wp.dot(S * n, n) * nn
+    if failure_mode(cauchy_stress(F, base), sigma_c, hb_m, hb_s) != 0:
+        return 0.0
+    if failure_mode(cauchy_stress(F, base + ceiling * nn), sigma_c, hb_m, hb_s) == 0:
+        return ceiling
+    lo = float(0.0)
+    hi = ceiling
+    for step in range(CRITERION_TENSION_STEPS):
+        mid = 0.5 * (lo + hi)
+        if failure_mode(cauchy_stress(F, base + mid * nn), sigma_c, hb_m, hb_s) == 0:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@wp.func
+def criterion_band_damage(F: wp.mat33, Sb: wp.mat33, psi_b: float, d: float, n: wp.vec3, slip: wp.vec3,
+                          sigma_c: float, strength: float, peak_traction: float, critical_traction: float,
+                          rock: FaultRock):
+    """band_strength = criterion: the least d of a band crack (damage d so far, normal n, strength f, the
+    largest crack-normal traction its rock has read and T_c) whose traction is at most f' t / f, f' = min(f,
+    the criterion's tension across n at its stress along the plane now): the band stays inside the criterion's
+    surface shrunk by its softening, so an intact neighbour at the traction it passes on (equilibrium across
+    the band) and the same stress along the plane is not at its criterion before it. Without it a band crack
+    keeps its onset strength while the compression along its plane rises (a Brazilian disc's diameter near
+    the platens, a ucs prism's axial cracks) and its neighbours crack beside it (docs/fracture.md, "The band's
+    strength")."""
+    tn = wp.dot(Sb * n, n)
+    if tn <= 0.0:
+        return d
+    Sc, psi_c, s_free, is_open = crack_stress(Sb, psi_b, n, slip, rock.lame_lambda, rock.shear_modulus,
+                                              rock.friction, 0)
+    S_now = (1.0 - d) * Sb + d * Sc
+    f_now = criterion_tension(F, S_now, n, sigma_c, rock.hb_m, rock.hb_s, strength)
+    cap = f_now * softened_fraction(peak_traction, strength, critical_traction)
+    return wp.max(d, wp.clamp(1.0 - cap / tn, 0.0, 1.0))
+
+
+@wp.func
+def release_stage(i: int, mode: int, onset: float, F: wp.mat33, Sb: wp.mat33, psi_b: float, E: wp.mat33,
+                  sigma_c: float, time: float, stepping: int, rock: FaultRock, cracks: Cracks):
     """Step 4, at the returned slips: the first crack's new d (the band's from the largest crack-normal tension
     its rock has read, else linear in time) or the later stage's g (stage_release); returns (S, psi, whether
     the stage is complete). Held at a given state (stepping = 0)."""
@@ -250,6 +300,9 @@ def release_stage(i: int, mode: int, onset: float, Sb: wp.mat33, psi_b: float, E
                 t_c = band_opening_traction(f, rock.fracture_energy, rock.lame_lambda + 2.0 * rock.shear_modulus,
                                             rock.band_width)
                 d = wp.max(d, band_damage(cracks.peak_tension[i], f, t_c))
+                if rock.band_strength != 0:
+                    d = criterion_band_damage(F, Sb, psi_b, d, n, cracks.slip[i], sigma_c, f, cracks.peak_tension[i],
+                                              t_c, rock)
                 if cracks.overtaken[i] != 0:
                     d = wp.max(d, release_damage(time, cracks.stage_time[i], rock.release_time))
             else:
@@ -397,7 +450,8 @@ def compute_stress_fault(
         if mode != 0:
             S2, psi2, psi_reference = friction_stage(i, Sb, psi_b, E, E_last, V, rock, cracks)
             first = cracks.stage[i] == STAGE_ONE_CRACK
-            S, psi, complete = release_stage(i, mode, onset, Sb, psi_b, E, time, stepping, rock, cracks)
+            S, psi, complete = release_stage(i, mode, onset, F, Sb, psi_b, E, particle_sigma_c[i], time, stepping,
+                                                     rock, cracks)
             dissipated += (psi2 - psi - 0.5 * wp.ddot(S2 - S, E - E_last)) * V
             if stepping != 0 and complete:
                 if mode == FAULT_TENSILE and first and cracks.open[i] != 0:
@@ -439,6 +493,7 @@ def fault_rock(model, law) -> FaultRock:
     rock.release_time = law.release_time
     rock.band = int(law.band)
     rock.strength_mode = int(law.mode_rule == "strength")
+    rock.band_strength = int(law.band_strength == "criterion")
     return rock
 
 
