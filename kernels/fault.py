@@ -64,6 +64,8 @@ FAULT_SHEAR = wp.constant(2)
 GRIFFITH_BOUNDARY_ROUNDING = wp.constant(1.0e-5)
 # a second crack within this angle of the first is the first (its normal is turned away to it)
 SECOND_CRACK_MIN_COS = 0.866
+# the crack-tracking diagnostic (crack_onset), on
+TRACKING = wp.constant(1)
 
 
 @wp.struct
@@ -187,7 +189,7 @@ def read_strain(i: int, h: wp.mat33, L: wp.mat33, stepping: int, rock: FaultRock
 def crack_onset(i: int, F: wp.mat33, Sb: wp.mat33, sigma_c: float, time: float, rock: FaultRock, cracks: Cracks,
                 neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
                 damage_in: wp.array[wp.int32], particle_dirty: wp.array[wp.int32], particle_cuts: wp.array[wp.int32],
-                damage_counter: wp.array[wp.int32]):
+                damage_counter: wp.array[wp.int32], position: wp.array[wp.vec3]):
     """Step 2: the mode (0: still intact) of an intact particle at this stress; a new crack's normal, and a
     tensile band crack's strength (its crack-normal tension at onset, never below the particle's tensile
     strength) and its cut of the pairs across it (re-formed at the step's end)."""
@@ -195,6 +197,17 @@ def crack_onset(i: int, F: wp.mat33, Sb: wp.mat33, sigma_c: float, time: float, 
         return 0
     mode, n = fault_plane(i, Sb, rock.plane_angle, rule_strength(rock, sigma_c), neighbour_offsets, neighbour_indices,
                           damage_in, cracks.normal)
+    # the diagnostic: no tensile onset in series with a band crack still softening on a parallel plane (crack
+    # tracking's exclusion, Cervera and Chiumenti 2006), wired on
+    if TRACKING != 0 and mode == FAULT_TENSILE:
+        for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
+            j = neighbour_indices[k]
+            if damage_in[j] == FAULT_TENSILE and cracks.stage[j] == STAGE_ONE_CRACK and cracks.damage[j] < 1.0:
+                nj = cracks.normal[j]
+                e = position[j] - position[i]
+                le = wp.length(e)
+                if wp.abs(wp.dot(n, nj)) > 0.866 and le < 1.6 * rock.band_width and wp.abs(wp.dot(e, nj)) > 0.7 * le:
+                    return 0
     cracks.normal[i] = n
     cracks.slip[i] = wp.vec3(0.0)
     cracks.damage[i] = 0.0
@@ -419,6 +432,7 @@ def compute_stress_fault(
     particle_dirty: wp.array[wp.int32],
     particle_cuts: wp.array[wp.int32],
     damage_counter: wp.array[wp.int32],
+    position: wp.array[wp.vec3],
 ):
     """Stress of the fault law, particle by particle through its stages (module docstring), at this step's
     time (stepping = 1) or at a given state (stepping = 0: the slips returned at fixed strain, nothing
@@ -444,7 +458,7 @@ def compute_stress_fault(
     else:
         if mode == 0 and particle_breakable[i] != 0:
             mode = crack_onset(i, F, Sb, particle_sigma_c[i], time, rock, cracks, neighbour_offsets,
-                               neighbour_indices, damage_in, particle_dirty, particle_cuts, damage_counter)
+                               neighbour_indices, damage_in, particle_dirty, particle_cuts, damage_counter, position)
             if mode != 0:
                 onset = time
         if mode != 0:
@@ -519,7 +533,7 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
         inputs=[*kept_law_inputs(model, solver, state_in, state_out), law.rock, law.cracks, int(stepping),
                 float(time), state_in.particle_reform_energy],
         outputs=[*kept_law_outputs(solver, state_out), state_out.particle_reform_energy, solver.particle_dirty,
-                 solver.particle_cuts, solver.damage_counter],
+                 solver.particle_cuts, solver.damage_counter, model.particle_reference_position],
     )
 
 
