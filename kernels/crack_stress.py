@@ -42,8 +42,6 @@ STAGE_GRANULAR = wp.constant(2)
 TWO_CRACK_SWEEPS = 12
 # the crack band's width in dx: one particle
 BAND_WIDTH_RATIO = 1.0
-# bisection steps of criterion_tension: the tension found to 2^-24 of the band's strength (float32's resolution)
-CRITERION_TENSION_STEPS = 24
 
 
 @wp.func
@@ -205,15 +203,6 @@ def band_opening_traction(strength: float, fracture_energy: float, modulus: floa
     laterally by its neighbours); never below the strength (a band wider than 2 E G / f^2 would snap back)."""
     w_c = 2.0 * fracture_energy / strength
     return wp.max(modulus * w_c / width, 1.0001 * strength)
-
-
-@wp.func
-def softened_fraction(peak_traction: float, strength: float, critical_traction: float):
-    """t / f of a band crack: the share of its strength f [Pa] its traction keeps at the largest crack-normal
-    traction T [Pa] its uncracked rock has read, (T_c - T) / (T_c - f) between T = f (1) and T_c (0)."""
-    if peak_traction <= strength:
-        return 1.0
-    return wp.clamp((critical_traction - peak_traction) / (critical_traction - strength), 0.0, 1.0)
 
 
 @wp.func

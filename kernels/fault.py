@@ -47,9 +47,9 @@ E_n the last step's strain: friction into `friction_work`, the rest into the dam
 
 import warp as wp
 
-from gpdwarp.kernels.crack_stress import (CRITERION_TENSION_STEPS, STAGE_GRANULAR, STAGE_ONE_CRACK, band_damage,
-                                          band_opening_traction, crack_stress, release_damage, softened_fraction,
-                                          stage_ends, stage_levels, stage_release, staged_stress)
+from gpdwarp.kernels.crack_stress import (STAGE_GRANULAR, STAGE_ONE_CRACK, band_damage,
+                                          band_opening_traction, release_damage, stage_ends, stage_levels,
+                                          stage_release, staged_stress)
 from gpdwarp.kernels.facets import facet_score, oriented_normal, principal_axes
 from gpdwarp.kernels.launch import launch_split
 from gpdwarp.kernels.material import cauchy_stress, failure_mode, saint_venant_kirchhoff_stress
@@ -64,17 +64,13 @@ FAULT_SHEAR = wp.constant(2)
 GRIFFITH_BOUNDARY_ROUNDING = wp.constant(1.0e-5)
 # a second crack within this angle of the first is the first (its normal is turned away to it)
 SECOND_CRACK_MIN_COS = 0.866
-# the crack-tracking diagnostic (crack_onset), on
-TRACKING = wp.constant(1)
 
 
 @wp.struct
 class FaultRock:
     """What a stress pass reads of the rock and the law: elasticity [Pa], the criterion's m and s, the
     uniaxial tensile strength over sigma_c, the crack friction mu_r and its plane's angle beta [rad], G_I
-    [J/m^2], the band's width [m], the release time [s], whether tensile cracks soften as a band, the mode rule
-    (1: strength) and the band's strength (1: criterion, its traction capped by the criterion's tension at
-    the stress along its plane now; 0: onset)."""
+    [J/m^2], the band's width [m], the release time [s], and whether tensile cracks soften as a band."""
     lame_lambda: float
     shear_modulus: float
     hb_m: float
@@ -87,7 +83,6 @@ class FaultRock:
     release_time: float
     band: int
     strength_mode: int
-    band_strength: int
 
 
 @wp.struct
@@ -189,7 +184,7 @@ def read_strain(i: int, h: wp.mat33, L: wp.mat33, stepping: int, rock: FaultRock
 def crack_onset(i: int, F: wp.mat33, Sb: wp.mat33, sigma_c: float, time: float, rock: FaultRock, cracks: Cracks,
                 neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
                 damage_in: wp.array[wp.int32], particle_dirty: wp.array[wp.int32], particle_cuts: wp.array[wp.int32],
-                damage_counter: wp.array[wp.int32], position: wp.array[wp.vec3]):
+                damage_counter: wp.array[wp.int32]):
     """Step 2: the mode (0: still intact) of an intact particle at this stress; a new crack's normal, and a
     tensile band crack's strength (its crack-normal tension at onset, never below the particle's tensile
     strength) and its cut of the pairs across it (re-formed at the step's end)."""
@@ -197,17 +192,6 @@ def crack_onset(i: int, F: wp.mat33, Sb: wp.mat33, sigma_c: float, time: float, 
         return 0
     mode, n = fault_plane(i, Sb, rock.plane_angle, rule_strength(rock, sigma_c), neighbour_offsets, neighbour_indices,
                           damage_in, cracks.normal)
-    # the diagnostic: no tensile onset in series with a band crack still softening on a parallel plane (crack
-    # tracking's exclusion, Cervera and Chiumenti 2006), wired on
-    if TRACKING != 0 and mode == FAULT_TENSILE:
-        for k in range(neighbour_offsets[i], neighbour_offsets[i + 1]):
-            j = neighbour_indices[k]
-            if damage_in[j] == FAULT_TENSILE and cracks.stage[j] == STAGE_ONE_CRACK and cracks.damage[j] < 1.0:
-                nj = cracks.normal[j]
-                e = position[j] - position[i]
-                le = wp.length(e)
-                if wp.abs(wp.dot(n, nj)) > 0.866 and le < 1.6 * rock.band_width and wp.abs(wp.dot(e, nj)) > 0.7 * le:
-                    return 0
     cracks.normal[i] = n
     cracks.slip[i] = wp.vec3(0.0)
     cracks.damage[i] = 0.0
@@ -250,55 +234,8 @@ def friction_stage(i: int, Sb: wp.mat33, psi_b: float, E: wp.mat33, E_last: wp.m
 
 
 @wp.func
-def criterion_tension(F: wp.mat33, S: wp.mat33, n: wp.vec3, sigma_c: float, hb_m: float, hb_s: float,
-                      ceiling: float):
-    """The largest traction x in [0, ceiling] [Pa] across the plane of normal n that the particle's 3D Hoek-Brown
-    criterion allows with the rest of its tension-positive stress S [Pa] held: S + (x - n.S.n) n n inside the
-    surface (0 where the stress along the plane fails the rock with no tension across it, ceiling where the
-    whole range is inside). The surface is convex, so along x the allowed set is one interval: bisection."""
-    nn = wp.outer(n, n)
-    base = S - wp.dot(S * n, n) * nn
-    if failure_mode(cauchy_stress(F, base), sigma_c, hb_m, hb_s) != 0:
-        return 0.0
-    if failure_mode(cauchy_stress(F, base + ceiling * nn), sigma_c, hb_m, hb_s) == 0:
-        return ceiling
-    lo = float(0.0)
-    hi = ceiling
-    for step in range(CRITERION_TENSION_STEPS):
-        mid = 0.5 * (lo + hi)
-        if failure_mode(cauchy_stress(F, base + mid * nn), sigma_c, hb_m, hb_s) == 0:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-@wp.func
-def criterion_band_damage(F: wp.mat33, Sb: wp.mat33, psi_b: float, d: float, n: wp.vec3, slip: wp.vec3,
-                          sigma_c: float, strength: float, peak_traction: float, critical_traction: float,
-                          rock: FaultRock):
-    """band_strength = criterion: the least d of a band crack (damage d so far, normal n, strength f, the
-    largest crack-normal traction its rock has read and T_c) whose traction is at most f' t / f, f' = min(f,
-    the criterion's tension across n at its stress along the plane now): the band stays inside the criterion's
-    surface shrunk by its softening, so an intact neighbour at the traction it passes on (equilibrium across
-    the band) and the same stress along the plane is not at its criterion before it. Without it a band crack
-    keeps its onset strength while the compression along its plane rises (a Brazilian disc's diameter near
-    the platens, a ucs prism's axial cracks) and its neighbours crack beside it (docs/fracture.md, "The band's
-    strength")."""
-    tn = wp.dot(Sb * n, n)
-    if tn <= 0.0:
-        return d
-    Sc, psi_c, s_free, is_open = crack_stress(Sb, psi_b, n, slip, rock.lame_lambda, rock.shear_modulus,
-                                              rock.friction, 0)
-    S_now = (1.0 - d) * Sb + d * Sc
-    f_now = criterion_tension(F, S_now, n, sigma_c, rock.hb_m, rock.hb_s, strength)
-    cap = f_now * softened_fraction(peak_traction, strength, critical_traction)
-    return wp.max(d, wp.clamp(1.0 - cap / tn, 0.0, 1.0))
-
-
-@wp.func
-def release_stage(i: int, mode: int, onset: float, F: wp.mat33, Sb: wp.mat33, psi_b: float, E: wp.mat33,
-                  sigma_c: float, time: float, stepping: int, rock: FaultRock, cracks: Cracks):
+def release_stage(i: int, mode: int, onset: float, Sb: wp.mat33, psi_b: float, E: wp.mat33, time: float,
+                  stepping: int, rock: FaultRock, cracks: Cracks):
     """Step 4, at the returned slips: the first crack's new d (the band's from the largest crack-normal tension
     its rock has read, else linear in time) or the later stage's g (stage_release); returns (S, psi, whether
     the stage is complete). Held at a given state (stepping = 0)."""
@@ -313,9 +250,6 @@ def release_stage(i: int, mode: int, onset: float, F: wp.mat33, Sb: wp.mat33, ps
                 t_c = band_opening_traction(f, rock.fracture_energy, rock.lame_lambda + 2.0 * rock.shear_modulus,
                                             rock.band_width)
                 d = wp.max(d, band_damage(cracks.peak_tension[i], f, t_c))
-                if rock.band_strength != 0:
-                    d = criterion_band_damage(F, Sb, psi_b, d, n, cracks.slip[i], sigma_c, f, cracks.peak_tension[i],
-                                              t_c, rock)
                 if cracks.overtaken[i] != 0:
                     d = wp.max(d, release_damage(time, cracks.stage_time[i], rock.release_time))
             else:
@@ -432,7 +366,6 @@ def compute_stress_fault(
     particle_dirty: wp.array[wp.int32],
     particle_cuts: wp.array[wp.int32],
     damage_counter: wp.array[wp.int32],
-    position: wp.array[wp.vec3],
 ):
     """Stress of the fault law, particle by particle through its stages (module docstring), at this step's
     time (stepping = 1) or at a given state (stepping = 0: the slips returned at fixed strain, nothing
@@ -458,14 +391,13 @@ def compute_stress_fault(
     else:
         if mode == 0 and particle_breakable[i] != 0:
             mode = crack_onset(i, F, Sb, particle_sigma_c[i], time, rock, cracks, neighbour_offsets,
-                               neighbour_indices, damage_in, particle_dirty, particle_cuts, damage_counter, position)
+                               neighbour_indices, damage_in, particle_dirty, particle_cuts, damage_counter)
             if mode != 0:
                 onset = time
         if mode != 0:
             S2, psi2, psi_reference = friction_stage(i, Sb, psi_b, E, E_last, V, rock, cracks)
             first = cracks.stage[i] == STAGE_ONE_CRACK
-            S, psi, complete = release_stage(i, mode, onset, F, Sb, psi_b, E, particle_sigma_c[i], time, stepping,
-                                                     rock, cracks)
+            S, psi, complete = release_stage(i, mode, onset, Sb, psi_b, E, time, stepping, rock, cracks)
             dissipated += (psi2 - psi - 0.5 * wp.ddot(S2 - S, E - E_last)) * V
             if stepping != 0 and complete:
                 if mode == FAULT_TENSILE and first and cracks.open[i] != 0:
@@ -507,7 +439,6 @@ def fault_rock(model, law) -> FaultRock:
     rock.release_time = law.release_time
     rock.band = int(law.band)
     rock.strength_mode = int(law.mode_rule == "strength")
-    rock.band_strength = int(law.band_strength == "criterion")
     return rock
 
 
@@ -533,7 +464,7 @@ def launch_stress_fault(model, solver, law, state_in, state_out, time, stepping=
         inputs=[*kept_law_inputs(model, solver, state_in, state_out), law.rock, law.cracks, int(stepping),
                 float(time), state_in.particle_reform_energy],
         outputs=[*kept_law_outputs(solver, state_out), state_out.particle_reform_energy, solver.particle_dirty,
-                 solver.particle_cuts, solver.damage_counter, model.particle_reference_position],
+                 solver.particle_cuts, solver.damage_counter],
     )
 
 

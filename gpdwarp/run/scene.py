@@ -51,7 +51,7 @@ def release_time_param() -> Param:
 
 def fault_law_params() -> dict:
     """A scene's parameters that are options of the fault law (gpdwarp/core/laws/fault.py): `release`, `mode_rule`,
-    `band_width`, `band_strength`."""
+    `band_width`."""
     return {
         "release": Param(None, "", "fault law: how a crack takes its cohesion: band (a tensile crack by its opening, "
                          "G_I per crack area over one particle; a shear crack linearly) or linear (over release_time, "
@@ -65,14 +65,10 @@ def fault_law_params() -> dict:
                             "opening smeared over h, G_I per band particle's crack area); none = the law's own "
                             "(docs/fracture.md, \"What a crack dissipates\")", low=BAND_WIDTHS[0], high=BAND_WIDTHS[1],
                             optional=True),
-        "band_strength": Param(None, "", "fault law: a band crack's strength: onset (its crack-normal tension at onset) "
-                               "or criterion (also at most the criterion's tension at the stress along its plane now, "
-                               "scaled by its softening); none = the law's own, onset (docs/fracture.md, \"The band's "
-                               "strength\")", kind=str, choices=("onset", "criterion"), optional=True),
     }
 
 
-FAULT_LAW_OPTIONS = ("release", "mode_rule", "band_width", "band_strength")
+FAULT_LAW_OPTIONS = ("release", "mode_rule", "band_width")
 
 # Parameters and values a run directory may hold that today's gpdwarp no longer has: (the values that
 # behave as today's code does, the commit that still runs the others). A run written with one of those

@@ -13,8 +13,7 @@ cohesion (`release`):
   rock's G_I per crack area (Bazant and Oh 1983), and cuts its neighbours' pairs across it from its onset;
   a shear crack as under `linear`; a band crack still softening whose particle meets the criterion again
   on another plane completes over `release_time` (overtaken: it must not carry what its plane does not cut);
-  its width `band_width` (in dx) is an option, and so is its strength (`band_strength = criterion`: the
-  band's traction also at most the criterion's tension at the stress along its plane now);
+  its width `band_width` (in dx) is an option;
 - `linear`: d rises from 0 to 1 over `release_time` (dx / c_R, the time a crack at the Rayleigh speed takes
   to cross a particle), no fracture energy.
 
@@ -50,9 +49,6 @@ BAND_WIDTHS = (0.5, 4.0)
 # a failure's mode (kernels/fault.py, step 2): griffith, tensile in Griffith's regime only (the default, chosen by the
 # scorecard: docs/fracture.md, "The mode in tension"); strength, also where the tension reaches the tensile strength
 MODE_RULES = ("griffith", "strength")
-# a band crack's strength (kernels/fault.py criterion_band_damage): onset, the crack-normal tension at its onset (the
-# default); criterion, also at most the criterion's tension at the stress along its plane now
-BAND_STRENGTHS = ("onset", "criterion")
 # the cracks drawn as crack faces (crack_points) from this damage on: the paper's reading of its pictures
 CRACK_POINT_DAMAGE = 0.5
 # the benchmarked state: a crack on this share of the particles, half released, at 45 degrees
@@ -77,8 +73,7 @@ class FaultLaw(DamageLaw):
     description = ("a crack plane per particle: a tensile crack softens with its opening (G_I per particle) or "
                    "linearly over release_time, then a closed frictional fault; a second crack, then a granular "
                    "point; a complete open crack leaves the sums (Fei and Choo; kernels/fault.py)")
-    options = {"release": "band", "release_time": None, "mode_rule": "griffith", "band_width": None,
-               "band_strength": "onset"}
+    options = {"release": "band", "release_time": None, "mode_rule": "griffith", "band_width": None}
     releases_particles = True
     damage_title = "crack damage"
     damage_continuous = True
@@ -95,12 +90,6 @@ class FaultLaw(DamageLaw):
         if self.mode_rule not in MODE_RULES:
             raise ParameterError(f"mode_rule = {self.mode_rule!r} is not accepted: one of {', '.join(MODE_RULES)}")
         self.band = self.release == "band"
-        if self.band_strength not in BAND_STRENGTHS:
-            raise ParameterError(f"band_strength = {self.band_strength!r} is not accepted: one of "
-                                 f"{', '.join(BAND_STRENGTHS)}")
-        if self.band_strength != "onset" and not self.band:
-            raise ParameterError(f"band_strength = {self.band_strength!r} is not accepted with release = "
-                                 f"{self.release!r}: it is the crack band's strength, an option of release = band only")
         # the crack band's width in dx (kernels/crack_stress.py BAND_WIDTH_RATIO unless set)
         if self.band_width is not None and not self.band:
             raise ParameterError(f"band_width = {self.band_width!r} is not accepted with release = {self.release!r}: it "
