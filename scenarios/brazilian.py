@@ -25,6 +25,10 @@ LAW_OPTIONS = ("release_time", *FAULT_LAW_OPTIONS)
 SPLIT_SHARE = 0.10
 # the first failures: this share of the particles, the first to fail
 FIRST_SHARE = 0.01
+# settle_time's default per metre of diameter [s/m]: the 20 us the 50 mm disc runs on past its split (1.5 transits of
+# the default marble's P wave across it), so that every size runs the same number of transits past its split (at a
+# fixed 20 us a 400 mm disc ended 22% failed and one piece, at 160 us 51% in two: docs/brazilian.md)
+SETTLE_TIME_PER_DIAMETER = 20.0e-6 / 0.05
 
 
 @register
@@ -48,14 +52,22 @@ class Brazilian(Scene):
                           low_open=True),
         "stop_ratio": Param(0.3, "-", "stop once the load < stop_ratio x its peak, after the peak, for settle_time",
                             low=0.0, high=1.0),
-        "settle_time": Param(20.0e-6, "s", "run on for this long after the split (or the load's fall)", low=0.0,
-                             high=1.0e-2),
+        "settle_time": Param(None, "s", "run on for this long after the split (or the load's fall); none = 20 us per "
+                             "50 mm of diameter (the same wave transits at every size)", low=0.0, high=1.0e-2,
+                             optional=True),
         **placement_params("y"),
     }
 
     def check(self):
         check_law_options(self.p, LAW_OPTIONS)
         check_across(self.p, ("diameter", "thickness"))
+
+    @property
+    def settle_time(self) -> float:
+        """How long the run goes on past the split or the load's fall [s]: the parameter, else SETTLE_TIME_PER_DIAMETER
+        x D."""
+        given = self.p["settle_time"]
+        return SETTLE_TIME_PER_DIAMETER * self.p["diameter"] if given is None else given
 
     @property
     def duration(self):
@@ -104,10 +116,11 @@ class Brazilian(Scene):
     def done(self, history):
         now = history[-1]
         split = [r["time"] for r in history if r["split_pieces"] >= 2]
-        if split and now["time"] >= split[0] + self.p["settle_time"]:
+        settle = self.settle_time
+        if split and now["time"] >= split[0] + settle:
             return True
         peak = max(r["load"] for r in history)
-        low = [r for r in history if r["time"] >= now["time"] - self.p["settle_time"]]
+        low = [r for r in history if r["time"] >= now["time"] - settle]
         return (peak > 0.0 and now["damaged_fraction"] > 0.0 and history[0]["time"] < low[0]["time"]
                 and all(r["load"] < self.p["stop_ratio"] * peak for r in low))
 

@@ -19,6 +19,14 @@ def test_hondros_for_a_point_load_is_the_classic_two_p_over_pi_d_t():
     assert compression == pytest.approx(3.0, rel=1e-4)
 
 
+def test_the_run_goes_on_past_the_split_for_the_same_wave_transits_at_every_size():
+    """settle_time's default is 20 us per 50 mm of diameter (a disc's P-wave transit time is proportional to D), so
+    a 400 mm disc runs on 160 us past its split; a value given is kept. Exact: a product of two given numbers."""
+    assert Brazilian({}).settle_time == pytest.approx(20.0e-6, rel=1e-12)
+    assert Brazilian({"diameter": 0.4, "thickness": 0.2, "dx": 0.02}).settle_time == pytest.approx(160.0e-6, rel=1e-12)
+    assert Brazilian({"diameter": 0.4, "thickness": 0.2, "dx": 0.02, "settle_time": 5.0e-6}).settle_time == 5.0e-6
+
+
 def test_brazilian_at_its_defaults():
     """The scene at its defaults (D 50 mm, t 25 mm, dx 2.5 mm, flat platens at 0.3 m/s, omega 20, the default
     law). Measured: the contact width at half the peak 15 mm (0.3 D: the lattice's flat facet, wider than the
