@@ -14,11 +14,17 @@ time.
     python docs/experiments/disc_split.py "diameter=0.2 thickness=0.025 dx=5e-3 speed=1.2"
     python docs/experiments/disc_split.py "" --timeline      # and when each kind of failure began, by x / R
     python docs/experiments/disc_split.py "" --bridges       # and where the fragment graph still joins the halves
+    python docs/experiments/disc_split.py "omega=1000 thickness=0.02" --machine hold --drop 0.8
     python docs/experiments/disc_split.py --smoke                              # dx 5 mm, a few seconds
 
 --timeline adds, per case, the onset times of three kinds of failure (tensile cracks complete at the end,
 tensile cracks that began to soften and stopped, shear cracks), in bands of the distance from the loaded
 diameter: their count, onset-time quartiles and median y / R (the distance from the centre along the diameter).
+
+--machine hold|retract stands for a testing machine's break detection (flat platens only): once the load has fallen
+below --drop of its peak, the platens stop where they are (hold) or go back at the speed they came (retract), and
+the run goes on as the scene's does. Printed per case: when that happened, at what load and share failed, and the
+share failed and the load 10, 20 and 40 us later.
 """
 
 from __future__ import annotations
@@ -36,7 +42,7 @@ FIRST_SHARES = (0.01, 0.05)
 TRACK_THROUGH = 0.8
 
 
-def run_case(case: str, threads: int, track: bool = False) -> dict:
+def run_case(case: str, threads: int, track: bool = False, machine: tuple | None = None) -> dict:
     os.environ["GPDWARP_THREADS"] = str(threads)
     import warp as wp
 
@@ -72,6 +78,31 @@ def run_case(case: str, threads: int, track: bool = False) -> dict:
             return row
 
         scene.measure = measure_and_track
+    acted = []  # --machine: (time, load over the peak, damaged fraction) when it acted, then every record after
+    if machine is not None:
+        mode, drop = machine
+        if scene.p["loading"] != "platens":
+            raise ValueError(f"--machine is accepted with loading = platens only, not {scene.p['loading']}")
+        measured = scene.measure
+        peak = [0.0]
+
+        def measure_and_stop(model, host, t):
+            row = measured(model, host, t)
+            peak[0] = max(peak[0], row["load"])
+            if not acted and row["damaged_fraction"] > 0.0 and row["load"] < drop * peak[0]:
+                # the platens' travel so far (the scene's ramp; kernels/contact.py ramped_travel) folded into their
+                # points: hold keeps them there, retract runs them back at the speed they came
+                ramp = scene.p["ramp_time"]
+                travel = t - 0.5 * ramp if t > ramp else 0.5 * t * t / ramp
+                velocity = model.plane_velocity.numpy().astype(np.float64)
+                folds = 1.0 if mode == "hold" else 2.0
+                model.plane_point.assign((model.plane_point.numpy() + folds * travel * velocity).astype(np.float32))
+                model.plane_velocity.assign((0.0 if mode == "hold" else -1.0) * velocity.astype(np.float32))
+            if acted or (row["load"] < drop * peak[0] and row["damaged_fraction"] > 0.0):
+                acted.append((t, row["load"] / peak[0], row["damaged_fraction"]))
+            return row
+
+        scene.measure = measure_and_stop
     start = time.perf_counter()
     run = Run(scene, None, quiet=True)
     s = run.execute()
@@ -119,6 +150,8 @@ def run_case(case: str, threads: int, track: bool = False) -> dict:
                 q = np.quantile(when[band], [0.25, 0.5, 0.75]) * 1e6
                 out["timeline"].append((name, lo, int(band.sum()), q, float(np.median(along[band]))))
     out["peak_time_us"] = history[k]["time"] * 1e6
+    if machine is not None:
+        out["machine"] = {"mode": machine[0], "drop": machine[1], "records": acted}
     if track:
         rows = bridges[1:]
         peak_load = max(r[2] for r in rows)
@@ -179,18 +212,39 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1, help="cases at a time, each in its own process")
     ap.add_argument("--smoke", action="store_true", help=f"one case, {SMOKE_CASE}, in this process")
     ap.add_argument("--timeline", action="store_true", help="print when each kind of failure began, by x / R")
+    ap.add_argument("--machine", choices=("hold", "retract"), help="the machine's break detection: the platens stop "
+                    "(hold) or go back (retract) once the load has fallen below --drop of its peak")
+    ap.add_argument("--drop", type=float, default=0.8, help="--machine: the share of the peak load that sets it off")
     ap.add_argument("--bridges", action="store_true", help="print where the fragment graph still joins the halves: the "
                     "pairs across the loaded diameter it keeps, at the end and when none is left within "
                     f"{TRACK_THROUGH:g} R of the centre")
     args = ap.parse_args(argv)
     cases = [SMOKE_CASE] if args.smoke else (args.cases or [""])
+    if not 0.0 < args.drop <= 1.0:
+        ap.error(f"--drop {args.drop} is not accepted: a share of the peak load in (0, 1]")
+    machine = None if args.machine is None else (args.machine, args.drop)
     if args.workers > 1 and len(cases) > 1:
         threads = max(1, (os.cpu_count() or 1) // args.workers)
         with ProcessPoolExecutor(args.workers) as pool:
-            rows = list(pool.map(run_case, cases, [threads] * len(cases), [args.bridges] * len(cases)))
+            rows = list(pool.map(run_case, cases, [threads] * len(cases), [args.bridges] * len(cases),
+                                 [machine] * len(cases)))
     else:
-        rows = [run_case(c, int(os.environ.get("GPDWARP_THREADS", os.cpu_count() or 1)), args.bridges) for c in cases]
+        rows = [run_case(c, int(os.environ.get("GPDWARP_THREADS", os.cpu_count() or 1)), args.bridges, machine)
+                for c in cases]
     print(table(rows))
+    for r in rows if machine else []:
+        m = r["machine"]
+        if not m["records"]:
+            print(f"{r['case']}: the load never fell below {m['drop']:g} of its peak")
+            continue
+        t0, load0, dmg0 = m["records"][0]
+        later = []
+        for wait in (10e-6, 20e-6, 40e-6):
+            after = [x for x in m["records"] if x[0] >= t0 + wait]
+            if after:
+                later.append(f"+{wait * 1e6:.0f} us: {100 * after[0][2]:.1f}% failed, load {after[0][1]:.2f}")
+        print(f"{r['case']}: the platens {m['mode']} at {t0 * 1e6:.1f} us (load {load0:.2f} of its peak, "
+              f"{100 * dmg0:.1f}% failed); " + "; ".join(later))
     if len({r["diameter"] for r in rows}) >= 3:
         print("\n" + size_effect(rows))
     if args.bridges:
