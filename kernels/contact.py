@@ -371,6 +371,12 @@ def launch_particle_contact(model, solver, state):
 # d = |(x - c) - ((x - c) . a) a| from the axis, overlaps it by g = r + R - d and is pushed
 # radially outwards, f_n = k g n, with k = PLANE_PENALTY_FACTOR E dx as for planes.
 #
+# A contact surface (ModelBuilder.set_contact_surface) moves the point that touches from the
+# centre X + u to X + o_i + u (o_i fixed: the particle's point on the specimen's own outline; the
+# particle turns little before it fails) and weighs the stiffness by w_i (its share of that
+# outline over dx^2); a cushion scales it by s_k (Cylinder.stiffness_per_area over the
+# penalty's). f_n = s_k w_i k g n; without them o = 0, w = s = 1 and nothing changes.
+#
 # Friction (mu_k > 0): regularised Coulomb, opposing the particle's sliding velocity v_t
 # relative to the cylinder surface (v_rel = v - v_k ds/dt minus its normal part):
 #     f_t = -min(mu f_n, m |v_t| / dt) v_t / |v_t|
@@ -393,6 +399,9 @@ def apply_cylinder_contact(
     cylinder_friction: wp.array[float],
     cylinder_inside: wp.array[wp.int32],
     cylinder_bar: wp.array[wp.int32],
+    cylinder_stiffness_scale: wp.array[float],
+    contact_offset: wp.array[wp.vec3],
+    contact_weight: wp.array[float],
     plane_normal: wp.array[wp.vec3],
     plane_travel: wp.array[float],
     plane_speed: wp.array[float],
@@ -412,11 +421,12 @@ def apply_cylinder_contact(
     that ends at `time` (cylinder speed taken at mid-step).
     """
     i = wp.tid()
-    X = reference_position[i]
+    X = reference_position[i] + contact_offset[i]
     u = displacement[i]
     f = force[i]
     work = float(0.0)
     t_mid = time - 0.5 * dt
+    weight = contact_weight[i]
     for k in range(cylinder_point.shape[0]):
         a = cylinder_axis[k]
         v_k = cylinder_velocity[k]
@@ -441,11 +451,11 @@ def apply_cylinder_contact(
             # a concave jaw: the particles stay inside its radius, pushed towards its axis
             overlap = d + particle_radius - cylinder_radius[k]
         fk = wp.vec3(0.0)
-        if overlap > 0.0 and d > 0.0:
+        if overlap > 0.0 and d > 0.0 and weight > 0.0:
             n = r_perp / d
             if cylinder_inside[k] != 0:
                 n = -n
-            fn = stiffness * overlap
+            fn = stiffness * overlap * weight * cylinder_stiffness_scale[k]
             fk = fn * n
             surface_velocity = v_now
             v_rel = velocity[i] - surface_velocity
@@ -483,6 +493,9 @@ def launch_cylinder_contact(model, state, time, dt, previous=None):
             model.cylinder_friction,
             model.cylinder_inside,
             model.cylinder_bar,
+            model.cylinder_stiffness_scale,
+            model.particle_contact_offset,
+            model.particle_contact_weight,
             model.plane_normal,
             state.plane_travel,
             state.plane_speed,

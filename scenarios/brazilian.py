@@ -12,7 +12,7 @@ mode, and the pieces.
 
 import numpy as np
 
-from gpdwarp.core.params import Param
+from gpdwarp.core.params import Param, ParameterError
 from gpdwarp.parts.brazilian import centre_strength, disc_between_platens, hondros_centre, scaled_strength
 from gpdwarp.parts.fracture import FractureProbe
 from gpdwarp.run.scene import (FAULT_LAW_OPTIONS, Scene, check_across, check_law_options, fault_law_params,
@@ -42,6 +42,14 @@ class Brazilian(Scene):
         "thickness": Param(0.025, "m", "disc thickness t (ISRM: about D / 2)", low=0.002, high=1.0),
         "loading": Param("platens", "", "platens: flat rigid platens; jaws: the ISRM's curved jaws of radius 1.5 R",
                          kind=str, choices=("platens", "jaws")),
+        "contact": Param("lattice", "", "jaws: what presses them, lattice: the staircase's outermost particles; "
+                         "outline: the disc's circle, each surface particle over its share of it", kind=str,
+                         choices=("lattice", "outline")),
+        "cushion_modulus": Param(None, "Pa", "jaws: a cushion between each jaw and the disc (a strip of cardboard or "
+                                 "plywood), its modulus through its thickness; none = no cushion", low=0.0,
+                                 high=1.0e12, low_open=True, optional=True),
+        "cushion_thickness": Param(None, "m", "jaws: the cushion's thickness (with cushion_modulus)", low=0.0,
+                                   high=0.01, low_open=True, optional=True),
         "speed": Param(0.3, "m/s", "the platens' closing speed (each at half of it)", low=0.0, high=50.0,
                        low_open=True),
         "ramp_time": Param(20.0e-6, "s", "the platens' speed ramp from rest", low=0.0, high=1.0e-2),
@@ -61,6 +69,20 @@ class Brazilian(Scene):
     def check(self):
         check_law_options(self.p, LAW_OPTIONS)
         check_across(self.p, ("diameter", "thickness"))
+        p = self.p
+        if (p["cushion_modulus"] is None) != (p["cushion_thickness"] is None):
+            raise ParameterError(f"parameter 'cushion_modulus' = {p['cushion_modulus']} and 'cushion_thickness' = "
+                                 f"{p['cushion_thickness']} are not accepted: set both (a cushion) or neither")
+        if p["loading"] != "jaws" and (p["contact"] != "lattice" or p["cushion_modulus"] is not None):
+            raise ParameterError(f"parameter 'contact' = {p['contact']} and a cushion (cushion_modulus) are not accepted "
+                                 f"with loading = {p['loading']}: loading = jaws (the flat platens press the lattice's "
+                                 "top and bottom rows)")
+
+    @property
+    def cushion(self) -> float | None:
+        """The cushion's stiffness per area [Pa/m], modulus / thickness, or None."""
+        p = self.p
+        return None if p["cushion_modulus"] is None else p["cushion_modulus"] / p["cushion_thickness"]
 
     @property
     def settle_time(self) -> float:
@@ -90,7 +112,8 @@ class Brazilian(Scene):
         p = self.p
         builder, positions, self.probe = disc_between_platens(
             p["diameter"], p["thickness"], p["dx"], p["speed"], p["ramp_time"], jaws=p["loading"] == "jaws",
-            material=self.material, placement=placement_of(p, "y"))
+            material=self.material, placement=placement_of(p, "y"), outline=p["contact"] == "outline",
+            cushion=self.cushion)
         self.weibull_scale, sigma_c = particle_strengths(p, self.material, builder.particle_count)
         model = builder.finalize(device, sigma_c=sigma_c)
         self.fracture = FractureProbe(model, fragment_interval=float("inf"), damage_law=p["damage_law"],
@@ -167,4 +190,6 @@ class Brazilian(Scene):
         out.update(fragments=final["count"], fragment_volumes=final["volumes"], split_time=split[0] if split else None,
                    damaged_fraction=history[-1]["damaged_fraction"], seed=p["seed"], weibull_scale=self.weibull_scale,
                    loading=p["loading"], **self.fracture.pieces_summary(host))
+        if p["loading"] == "jaws":
+            out.update(jaw_contact=p["contact"], cushion_stiffness=self.cushion)
         return out

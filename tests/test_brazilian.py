@@ -64,3 +64,41 @@ def test_under_the_strength_mode_rule_the_nominal_strength_falls_to_the_criterio
           f"D 50 mm {small['tensile_strength_over_centre_strength']:.3f}; 50 mm over 400 mm {ratio:.3f}")
     assert large["tensile_strength_over_centre_strength"] == pytest.approx(1.0, abs=0.10)
     assert ratio >= 1.2 and small["first_failures_tensile"] >= 0.8
+
+
+def test_jaws_press_the_discs_outline_through_a_cushion_as_a_winkler_layer_does(device):
+    """contact = outline with a cushion: a rigid disc (every particle shifted by delta towards the top jaw) is
+    pushed back with the cushion's k = E_c / t_c times its overlap, summed over the circle: F = t int k g(theta)
+    n_y R dtheta, g the overlap of the disc's circle with the jaw's (integrated here on 2e5 points). The surface
+    particles stand each for its arc at one contact point (a midpoint rule over a contact of 2a = 4.4 dx at dx 2.5 mm):
+    measured +2.1% at dx 2.5 mm and +1.2% at 1.25 mm (first order in dx); asked within 3% and 2%."""
+    import numpy as np
+
+    from gpdwarp.core.material import Material
+    from gpdwarp.kernels import contact as contact_kernels
+    from gpdwarp.parts.brazilian import JAW_RADIUS_RATIO, disc_between_platens
+
+    D, t, k, delta = 0.05, 0.01, 4.0e11, 2.0e-4
+    R, Rj = 0.5 * D, JAW_RADIUS_RATIO * 0.5 * D
+    theta = np.linspace(-0.5, 0.5, 200001)
+    p = np.column_stack([R * np.sin(theta), R * np.cos(theta) + delta]) - np.array([0.0, R - Rj])
+    d = np.hypot(p[:, 0], p[:, 1])
+    exact = t * np.trapezoid(k * np.maximum(d - Rj, 0.0) * p[:, 1] / d * R, theta)  # the push down on the disc
+    for dx, tolerance in ((2.5e-3, 0.03), (1.25e-3, 0.02)):
+        builder, _, _ = disc_between_platens(D, t, dx, 0.3, 0.0, jaws=True, material=Material(), outline=True,
+                                             cushion=k)
+        model = builder.finalize(device)
+        state = model.state()
+        state.particle_displacement.assign(np.tile(np.array([0.0, delta, 0.0], np.float32), (model.particle_count, 1)))
+        contact_kernels.launch_cylinder_contact(model, state, 0.0, 0.0)
+        pushed = -state.cylinder_force.numpy().astype(np.float64)[:, 0, 1].sum()
+        assert pushed == pytest.approx(exact, rel=tolerance)
+        assert np.all(state.cylinder_force.numpy()[:, 1] == 0.0)  # the bottom jaw is clear of the shifted disc
+
+
+@pytest.mark.parametrize("settings, named", [({"contact": "outline"}, "contact"),
+                                             ({"loading": "jaws", "cushion_modulus": 1e9}, "cushion_modulus")])
+def test_a_cushion_or_an_outline_contact_where_it_does_not_apply_is_refused(settings, named):
+    """The outline and the cushion apply to the jaws; a cushion needs both its modulus and its thickness."""
+    with pytest.raises(ValueError, match=named):
+        Brazilian(settings)

@@ -34,7 +34,8 @@ BANDS = ((0.0, 0.1), (0.1, 0.2), (0.2, 0.3), (0.3, 0.4), (0.4, 0.6), (0.6, 1.01)
 def disc_between_rods(rod_radius: float):
     """A stand-in for gpdwarp.parts.brazilian.disc_between_platens: the same disc, loaded by two rods."""
 
-    def build(diameter, thickness, dx, speed, ramp_time, jaws=False, material=None, placement=None):
+    def build(diameter, thickness, dx, speed, ramp_time, jaws=False, material=None, placement=None, outline=False,
+              cushion=None):
         placement = placement or Placement()
         builder = ModelBuilder(material or Material(), dx, origin=(0.0, 0.0, 0.0))
         native = disc(diameter, thickness, dx)

@@ -73,7 +73,14 @@ def cylinder_contact_energy(model, host: dict) -> float:
     if not count or "cylinder_force" not in host:
         return 0.0
     f = host["cylinder_force"][:, :count].astype(np.float64)
-    return float(np.sum(f * f) / (2.0 * model.cylinder_stiffness))
+    # each particle's stiffness against each cylinder: the penalty, weighed by its contact area and the cylinder's
+    # cushion (Model.particle_contact_weight_host, cylinder_stiffness_scale_host: 1 without them)
+    k = (model.cylinder_stiffness * np.asarray(getattr(model, "particle_contact_weight_host", 1.0), np.float64)
+         .reshape(-1, 1) * np.asarray(getattr(model, "cylinder_stiffness_scale_host", np.ones(count)))[:count])
+    k = np.broadcast_to(k, f.shape[:2])
+    f2 = np.sum(f * f, axis=-1)
+    pushed = f2 > 0.0
+    return float(np.sum(f2[pushed] / (2.0 * k[pushed])))
 
 
 # The particle-contact energy needs a neighbour search on the host (a few ms for 10^4 particles):

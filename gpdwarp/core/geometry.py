@@ -168,6 +168,45 @@ def disc(diameter: float, thickness: float, dx: float, centre=(0.0, 0.0)) -> np.
     return _through_thickness(xy, thickness, dx)
 
 
+# circle_outline_surface: samples of the circle per lattice spacing of its length (each particle's share of the
+# outline is then resolved to 1/64 of its arc)
+OUTLINE_SAMPLES_PER_DX = 64
+
+
+def circle_outline_surface(points: np.ndarray, radius: float, dx: float, centre=(0.0, 0.0)):
+    """The contact surface (ModelBuilder.set_contact_surface) of a disc lattice (`disc`) whose outline is the
+    circle of `radius` about `centre` in x-y: (offsets [n, 3] [m], areas [n] [m^2]).
+
+    The lattice is a staircase within dx / 2 of the circle. Each point of the circle is given to the particle of
+    its own layer (z) nearest to it in x-y; a particle's share of the outline is the arc it was given times the
+    layer's dx, and its contact point is that arc's mean direction at radius - dx / 2 (the contact point touches
+    as a sphere of radius dx / 2 does, so it touches where the circle does). Particles given no arc never touch
+    (area 0); the areas sum to 2 pi radius x (layers x dx), the lattice disc's side."""
+    points = np.asarray(points, np.float64).reshape(-1, 3)
+    rel = points[:, :2] - np.asarray(centre, np.float64)
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    offsets = np.zeros_like(points)
+    areas = np.zeros(len(points))
+    samples = max(64, int(np.ceil(2.0 * np.pi * radius / dx * OUTLINE_SAMPLES_PER_DX)))
+    theta = (np.arange(samples) + 0.5) * (2.0 * np.pi / samples)
+    ring = np.column_stack([np.cos(theta), np.sin(theta)])
+    arc = 2.0 * np.pi * radius / samples
+    layers = np.floor(points[:, 2] / dx + 1.0e-6).astype(np.int64)  # the lattice layers lie at (k + 1/2) dx
+    # only the outer band can be nearest to the circle: a particle of the staircase lies within dx of it
+    band = r > radius - 2.0 * dx
+    for layer in np.unique(layers[band]):
+        members = np.flatnonzero(band & (layers == layer))
+        gap = radius * ring[:, None, :] - rel[members][None, :, :]
+        nearest = members[np.argmin(np.einsum("skc,skc->sk", gap, gap), axis=1)]
+        owners, counts = np.unique(nearest, return_counts=True)
+        areas[owners] = counts * arc * dx
+        for i in owners:
+            direction = ring[nearest == i].sum(axis=0)
+            direction /= np.linalg.norm(direction)
+            offsets[i, :2] = (radius - 0.5 * dx) * direction - rel[i]
+    return offsets, areas
+
+
 def cylinder(diameter: float, length: float, dx: float, axis: int = 2) -> np.ndarray:
     """Solid circular cylinder (a core), shape [n, 3] [m]: its axis along `axis` through the origin,
     from 0 to round(length / dx) dx along it (axis 1: a core standing on y = 0, loaded along y)."""

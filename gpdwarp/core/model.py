@@ -108,6 +108,11 @@ class Cylinder:
     # True: a concave surface that keeps the particles inside it (a curved loading jaw of the ISRM's
     # Brazilian test), False: a pin that keeps them outside
     inside: bool = False
+    # the contact's normal stiffness per area of the particles' surface [Pa/m]: None, the penalty
+    # (PLANE_PENALTY_FACTOR E / dx, nearly rigid); a cushion between the cylinder and the specimen (a
+    # strip of cardboard or plywood) of modulus E_c and thickness t_c is E_c / t_c, an elastic layer
+    # whose surface is the cylinder's (a Winkler foundation)
+    stiffness_per_area: float | None = None
 
     # the same speed ramp as a plane's
     travel = Plane.travel
@@ -130,6 +135,9 @@ class ModelBuilder:
         self.pressure: PressureLoad | None = None
         # geometry.Slit: planar cuts (notches) whose crossing pairs are left out of the neighbour lists
         self.slits: list = []
+        # the particles' contact surface with the cylinders (set_contact_surface), None: each particle a
+        # sphere of radius dx / 2 with a face of dx^2
+        self.contact_surface: tuple | None = None
 
     def add_particles(self, positions: np.ndarray) -> None:
         """Reference positions [m], shape [n, 3], each particle standing for a dx^3 cell."""
@@ -157,6 +165,24 @@ class ModelBuilder:
         """A geometry.Slit: reference pairs crossing it do not interact (a notch narrower than the kernel support)."""
         self.slits.append(slit)
 
+    def set_contact_surface(self, offsets: np.ndarray, areas: np.ndarray) -> None:
+        """Where and over what area each particle touches a rigid cylinder (kernels/contact.py).
+
+        offsets [m], [n, 3]: from the particle's centre to its contact point, which then touches a cylinder as
+        a sphere of radius dx / 2 centred there would (0: the centre, as without a surface); areas [m^2], [n]:
+        the share of the specimen's surface the particle stands for (dx^2: a lattice face; 0: it never touches
+        a cylinder). A staircase lattice cut from a curved body then presses the cylinders with the body's
+        own outline: its surface particles' contact points on the outline, each over its share of it."""
+        n = self.particle_count
+        offsets = np.asarray(offsets, np.float64).reshape(-1, 3)
+        areas = np.asarray(areas, np.float64).reshape(-1)
+        if offsets.shape != (n, 3) or areas.shape != (n,):
+            raise ValueError(f"contact surface: offsets {offsets.shape} and areas {areas.shape} are not accepted: "
+                             f"({n}, 3) and ({n},), one row per particle")
+        if not np.all(np.isfinite(offsets)) or np.any(~np.isfinite(areas) | (areas < 0.0)):
+            raise ValueError("contact surface: offsets must be finite and areas finite and >= 0")
+        self.contact_surface = (offsets, areas)
+
     @property
     def particle_count(self) -> int:
         return sum(len(p) for p in self._positions)
@@ -178,6 +204,9 @@ class ModelBuilder:
             body.point, body.axis = placement.point(body.point), placement.vector(body.axis)
             body.velocity = placement.vector(body.velocity)
         self.slits = [slit.placed(placement) for slit in self.slits]
+        if self.contact_surface is not None:
+            offsets, areas = self.contact_surface
+            self.contact_surface = (placement.points(offsets) - np.asarray(placement.origin), areas)
         native = np.zeros(3) if self.origin is None else np.asarray(self.origin)
         self.origin = placement.point(native)
 
@@ -192,7 +221,8 @@ class ModelBuilder:
         if len(positions) == 0:
             raise ValueError("the model has no particles")
         return Model(self.material, self.dx, positions, self.planes, device, sigma_c, breakable,
-                     cylinders=self.cylinders, slits=self.slits, origin=self.origin, pressure=self.pressure)
+                     cylinders=self.cylinders, slits=self.slits, origin=self.origin, pressure=self.pressure,
+                     contact_surface=self.contact_surface)
 
 
 class Model:
@@ -219,7 +249,7 @@ class Model:
     """
 
     def __init__(self, material, dx, positions, planes, device, sigma_c, breakable=None, cylinders=(), slits=(),
-                 origin=None, pressure=None):
+                 origin=None, pressure=None, contact_surface=None):
         self.device = wp.get_device(device)
         self.material = material
         self.dx = float(dx)
@@ -328,6 +358,34 @@ class Model:
         self.cylinder_bar = wp.array(np.array([-1 if c.bar is None else names.index(c.bar) for c in rows], np.int32),
                                      dtype=wp.int32, device=d)
         self.cylinder_stiffness = PLANE_PENALTY_FACTOR * material.youngs_modulus * self.dx
+        # per cylinder, its stiffness per particle face over the penalty's (exactly 1 for the penalty, so that a
+        # model without cushions computes what it did before they existed)
+        penalty_per_area = self.cylinder_stiffness / self.dx**2
+        scale = [1.0 if c.stiffness_per_area is None else c.stiffness_per_area / penalty_per_area for c in rows]
+        for c in self.cylinders:
+            if c.stiffness_per_area is not None and not (np.isfinite(c.stiffness_per_area) and c.stiffness_per_area > 0):
+                raise ValueError(f"cylinder {c.name!r}: stiffness_per_area = {c.stiffness_per_area} is not accepted: "
+                                 "a positive stiffness per area [Pa/m], or None for the penalty")
+            if c.bar is not None and c.stiffness_per_area is not None:
+                raise ValueError(f"cylinder {c.name!r}: stiffness_per_area is not accepted on a bar end (the bar's "
+                                 "update sums the penalty's forces)")
+        self.cylinder_stiffness_scale_host = np.array(scale, np.float64)
+        self.cylinder_stiffness_scale = wp.array(np.array(scale, np.float32), dtype=float, device=d)
+        # the particles' contact surface with the cylinders (ModelBuilder.set_contact_surface): the offset from
+        # the centre to the contact point and the particle's area over dx^2 (exactly 0 and 1 without one)
+        offsets, weights = np.zeros((n, 3)), np.ones(n)
+        if contact_surface is not None:
+            if any(c.bar is not None for c in self.cylinders):
+                raise ValueError("contact surface: not accepted with a cylinder fixed to a bar end (its update "
+                                 "sums forces on the particles' centres)")
+            offsets, areas = contact_surface
+            weights = np.asarray(areas, np.float64) / self.dx**2
+        self.particle_contact_offset_host = np.asarray(offsets, np.float64)
+        self.particle_contact_weight_host = np.asarray(weights, np.float64)
+        self.particle_contact_offset = wp.array(self.particle_contact_offset_host.astype(np.float32), dtype=wp.vec3,
+                                                device=d)
+        self.particle_contact_weight = wp.array(self.particle_contact_weight_host.astype(np.float32), dtype=float,
+                                                device=d)
         self._pressure(pressure, positions)
 
     def offsets(self, points) -> np.ndarray:

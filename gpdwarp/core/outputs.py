@@ -357,6 +357,10 @@ SUMMARY_KEYS: dict[str, Output] = {
     # the loading and the rock of a ucs run (scenarios/ucs.py summarize)
     "loading": Output("", "ucs, nscb: platen (rigid platens or head) or shpb (split Hopkinson bars); brazilian: "
                       "platens (flat) or jaws (the ISRM's curved jaws)."),
+    "jaw_contact": Output("", "brazilian with the jaws: what presses them, lattice (the staircase's outermost "
+                          "particles) or outline (the disc's circle, each surface particle over its share of it)."),
+    "cushion_stiffness": Output("Pa/m", "brazilian with the jaws: the cushion's stiffness per area, cushion_modulus / "
+                                "cushion_thickness; null without a cushion (the penalty, nearly rigid)."),
     "seed": Output("", "ucs, nscb, triaxial, brazilian: seed of the Weibull strength draw."),
     "specimen_size": Output("m", "ucs, ucs-elastic: the prism's size (x, y, z; y the load axis in the scene's own "
                             "frame) as the lattice gives it, round(size / dx) cells along each axis; where it differs "

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from gpdwarp.core.energy import energies
-from gpdwarp.core.geometry import Placement, disc
+from gpdwarp.core.geometry import Placement, circle_outline_surface, disc
 from gpdwarp.core.material import Material
 from gpdwarp.core.model import Cylinder, ModelBuilder, Plane
 from gpdwarp.kernels.material import hoek_brown_3d_index
@@ -30,10 +30,15 @@ JAW_RADIUS_RATIO = 1.5
 
 
 def disc_between_platens(diameter: float, thickness: float, dx: float, speed: float, ramp_time: float,
-                         jaws: bool = False, material: Material | None = None, placement: Placement | None = None):
+                         jaws: bool = False, material: Material | None = None, placement: Placement | None = None,
+                         outline: bool = False, cushion: float | None = None):
     """The disc (its axis along z, centred at x = y = 0, z from 0 to its thickness), loaded along y: two flat
     platens on its top and bottom rows, or (jaws) two concave cylinders of radius 1.5 R touching its top and
-    bottom, each closing at speed / 2 after a ramp of ramp_time. Returns (builder, positions, probe)."""
+    bottom, each closing at speed / 2 after a ramp of ramp_time. Returns (builder, positions, probe).
+
+    Jaws only: `outline` makes the disc touch them with its circle, not its staircase
+    (geometry.circle_outline_surface); `cushion` [Pa/m] is the stiffness per area of a cushion between each jaw
+    and the disc (modulus / thickness), its surface the jaw's circle (None: the penalty, nearly rigid)."""
     placement = placement or Placement()
     builder = ModelBuilder(material or Material(), dx, origin=(0.0, 0.0, 0.0))
     native = disc(diameter, thickness, dx)
@@ -41,20 +46,30 @@ def disc_between_platens(diameter: float, thickness: float, dx: float, speed: fl
     top = float(native[:, 1].max()) + 0.5 * dx
     bottom = float(native[:, 1].min()) - 0.5 * dx
     half = 0.5 * speed
+    if (outline or cushion is not None) and not jaws:
+        raise ValueError("outline and cushion are accepted with the jaws only (the flat platens press the lattice's "
+                         "top and bottom rows)")
     if jaws:
         radius = JAW_RADIUS_RATIO * 0.5 * diameter
-        # the jaws' axes so that each circle just touches the staircase disc at t = 0: every particle (radius
-        # dx / 2) within it, the outermost ones on it, y_c = max over the particles of y - sqrt((R - r)^2 - x^2)
-        reach = radius - 0.5 * dx
-        x, y = native[:, 0], native[:, 1]
-        under = np.abs(x) < reach
-        chord = np.sqrt(reach**2 - x[under] ** 2)
-        top_axis = float(np.max(y[under] - chord))
-        bottom_axis = float(np.min(y[under] + chord))
+        if outline:
+            # each jaw's circle touches the disc's circle at its top (bottom) at t = 0
+            builder.set_contact_surface(*circle_outline_surface(native, 0.5 * diameter, dx))
+            top_axis, bottom_axis = 0.5 * diameter - radius, radius - 0.5 * diameter
+        else:
+            # the jaws' axes so that each circle just touches the staircase disc at t = 0: every particle (radius
+            # dx / 2) within it, the outermost ones on it, y_c = max over the particles of y - sqrt((R - r)^2 - x^2)
+            reach = radius - 0.5 * dx
+            x, y = native[:, 0], native[:, 1]
+            under = np.abs(x) < reach
+            chord = np.sqrt(reach**2 - x[under] ** 2)
+            top_axis = float(np.max(y[under] - chord))
+            bottom_axis = float(np.min(y[under] + chord))
         bodies = [builder.add_cylinder(Cylinder("top", (0.0, top_axis, 0.0), (0.0, 0.0, 1.0), radius,
-                                                velocity=(0.0, -half, 0.0), ramp_time=ramp_time, inside=True)),
+                                                velocity=(0.0, -half, 0.0), ramp_time=ramp_time, inside=True,
+                                                stiffness_per_area=cushion)),
                   builder.add_cylinder(Cylinder("bottom", (0.0, bottom_axis, 0.0), (0.0, 0.0, 1.0), radius,
-                                                velocity=(0.0, half, 0.0), ramp_time=ramp_time, inside=True))]
+                                                velocity=(0.0, half, 0.0), ramp_time=ramp_time, inside=True,
+                                                stiffness_per_area=cushion))]
     else:
         bodies = [builder.add_plane(Plane("top", (0.0, top, 0.0), (0.0, -1.0, 0.0), velocity=(0.0, -half, 0.0),
                                           ramp_time=ramp_time)),
