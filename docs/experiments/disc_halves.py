@@ -54,6 +54,8 @@ def run(case: str, cut: bool, to: float, threads: int, dynamic: bool = False) ->
     # to `to` whatever the fragment graph sees (the cut disc is two pieces from the start: the scene's stop at the split)
     settings.update({"time_cap": to, "settle_time": to, "stop_ratio": 0.0})
     if not dynamic:
+        # elastic: without the damage law, and so without its options
+        settings = {k: v for k, v in settings.items() if k not in scene_module.LAW_OPTIONS}
         settings["damage_law"] = "none"
     scene = scene_module.Brazilian(settings)
     if cut:
@@ -103,14 +105,18 @@ def run(case: str, cut: bool, to: float, threads: int, dynamic: bool = False) ->
             return finalize(builder, device, sigma_c=sigma_c, breakable=np.abs(builder.positions[:, 0]) < p["dx"])
 
         ModelBuilder.finalize = finalize_diameter_only
+    runner = Run(scene, None, quiet=True)
     try:
-        Run(scene, None, quiet=True).execute()
+        runner.execute()
     finally:
         ModelBuilder.finalize = finalize
         if cut:
             scene_module.disc_between_platens = original
+    # the damage energy the ledger booked by each record, against G_I D t, what a clean split along the diameter dissipates
+    split_energy = scene.material.fracture_energy * p["diameter"] * p["thickness"]
+    booked = [(r["time"], r.get("damage_dissipation", 0.0) / split_energy) for r in runner.history]
     return {"rims": rims, "diameter": p["diameter"], "thickness": p["thickness"], "particles": len(scene.rim_index),
-            "first_over": first_over[0] if first_over else None}
+            "first_over": first_over[0] if first_over else None, "booked": booked}
 
 
 def criterion_index(stress, sigma_c, material):
@@ -170,6 +176,10 @@ def dynamic_table(split: dict, cut: dict) -> str:
         t, load, _, _, halves, failed = rows[k]
         lines.append(f"| {t * 1e6:.1f} | {load / 1e3:.2f} | {100 * failed:.1f}% | {100 * halves:.1f}%, "
                      f"{100 * static[k][4]:.1f}% |")
+    booked = split["booked"]
+    at_done = next((b for t, b in booked if t >= rows[done][0]), booked[-1][1])
+    lines.append(f"\nthe damage energy the ledger booked, over G_I D t (a clean split's): {at_done:.2f} once 99% of the "
+                 f"diameter had failed, {booked[-1][1]:.2f} at the end ({booked[-1][0] * 1e6:.1f} us)")
     after = [r[4] for r in rows[start:n]]
     lines.append(f"\nthe most of the halves at or past the criterion after the split's start: {100 * max(after):.1f}% "
                  f"(the cut disc at most {100 * max(r[4] for r in static[start:n]):.1f}% over the same time)")
