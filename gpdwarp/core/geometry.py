@@ -180,13 +180,16 @@ def circle_outline_surface(points: np.ndarray, radius: float, dx: float, centre=
     The lattice is a staircase within dx / 2 of the circle. Each point of the circle is given to the particle of
     its own layer (z) nearest to it in x-y; a particle's share of the outline is the arc it was given times the
     layer's dx, and its contact point is that arc's mean direction at radius - dx / 2 (the contact point touches
-    as a sphere of radius dx / 2 does, so it touches where the circle does). Particles given no arc never touch
-    (area 0); the areas sum to 2 pi radius x (layers x dx), the lattice disc's side."""
+    as a sphere of radius dx / 2 does, so it touches where the circle does); the areas of those sum to 2 pi radius x
+    (layers x dx), the lattice disc's side. Every other particle keeps the lattice's contact (its centre, a face of
+    dx^2): it lies deeper than the surface particles and touches only once they are crushed away or the jaw has
+    gone past the circle by more than its depth less dx / 2 (without that backstop a crushed contact lets the
+    particles behind it through the jaw)."""
     points = np.asarray(points, np.float64).reshape(-1, 3)
     rel = points[:, :2] - np.asarray(centre, np.float64)
     r = np.hypot(rel[:, 0], rel[:, 1])
     offsets = np.zeros_like(points)
-    areas = np.zeros(len(points))
+    areas = np.full(len(points), dx * dx)
     samples = max(64, int(np.ceil(2.0 * np.pi * radius / dx * OUTLINE_SAMPLES_PER_DX)))
     theta = (np.arange(samples) + 0.5) * (2.0 * np.pi / samples)
     ring = np.column_stack([np.cos(theta), np.sin(theta)])
