@@ -190,7 +190,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     ap.add_argument("case", nargs="?", default="", help='brazilian parameters "key=value ..." ("" = the defaults)')
-    ap.add_argument("--to", type=float, default=150e-6, help="simulated time [s] of both runs")
+    ap.add_argument("--to", type=float, default=150e-6, help="simulated time [s] of every run")
     ap.add_argument("--smoke", action="store_true", help=f"{SMOKE_CASE} to {SMOKE_TO * 1e6:g} us, with --dynamic")
     ap.add_argument("--dynamic", action="store_true", help="a third run: the disc split along its diameter only, "
                     "under the scene's damage law")
