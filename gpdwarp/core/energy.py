@@ -75,9 +75,8 @@ def cylinder_contact_energy(model, host: dict) -> float:
     f = host["cylinder_force"][:, :count].astype(np.float64)
     # each particle's stiffness against each cylinder: the penalty, weighed by its contact area and the cylinder's
     # cushion (Model.particle_contact_weight_host, cylinder_stiffness_scale_host: 1 without them)
-    k = (model.cylinder_stiffness * np.asarray(getattr(model, "particle_contact_weight_host", 1.0), np.float64)
-         .reshape(-1, 1) * np.asarray(getattr(model, "cylinder_stiffness_scale_host", np.ones(count)))[:count])
-    k = np.broadcast_to(k, f.shape[:2])
+    k = model.cylinder_stiffness * np.outer(model.particle_contact_weight_host,
+                                            model.cylinder_stiffness_scale_host[:count])
     f2 = np.sum(f * f, axis=-1)
     pushed = f2 > 0.0
     return float(np.sum(f2[pushed] / (2.0 * k[pushed])))
