@@ -277,7 +277,8 @@ def launch_plane_contact(model, state, time, dt, previous=None):
 # Pairs that do not interact through the continuum (one of them damaged, or two intact
 # particles that were never neighbours; under a law whose reference pairs stay bonded,
 # DamageLaw.reference_pairs_bonded, every reference pair belongs to the continuum, where a closed
-# crack carries its compression) repel each other when their centres come closer
+# crack carries its compression, unless one end has left the sums: a released particle, interaction
+# factor 0, meets its old neighbours as it meets any other) repel each other when their centres come closer
 # than contact_distance, with the penalty f = k (d_c - r) x_ij / r, k = E dx. A damaged
 # particle is traction free: at the lattice spacing dx > d_c it carries nothing, and only
 # a closing of the crack by (dx - d_c) brings it into contact. Candidates come from a
@@ -302,6 +303,7 @@ def apply_particle_contact(
     reference_position: wp.array[wp.vec3],
     position: wp.array[wp.vec3],
     damage: wp.array[wp.int32],
+    interaction: wp.array[float],
     contact_distance: float,
     bonded_distance: float,
     stiffness: float,
@@ -325,7 +327,8 @@ def apply_particle_contact(
         r2 = wp.dot(d, d)
         if r2 >= dc2:
             continue
-        if reference_neighbours_bonded != 0 or (di == 0 and damage[j] == 0):
+        bonded_law = reference_neighbours_bonded != 0 or (di == 0 and damage[j] == 0)
+        if bonded_law and interaction[i] > 0.0 and interaction[j] > 0.0:
             D = Xi - reference_position[j]
             if wp.dot(D, D) < bonded2:
                 continue  # an unbroken pair: the continuum handles it
@@ -355,6 +358,7 @@ def launch_particle_contact(model, solver, state):
             model.particle_reference_position,
             solver.particle_position,
             state.particle_damage,
+            solver.particle_interaction,
             model.contact_distance,
             model.support_radius,
             model.contact_stiffness,

@@ -653,6 +653,54 @@ def test_a_released_crack_leaves_the_sums_between_steps_and_the_ledger_stays_clo
     assert released >= 36 and worst < 1.0e-3
 
 
+def test_a_released_particle_meets_its_old_neighbours_through_contact():
+    """A released particle leaves every sum, so its old neighbours' pairs no longer hold it; what stops it
+    passing through them is particle contact (kernels/contact.py), which must not skip a reference pair
+    with a released end (it skips reference pairs because the continuum carries them: not this one). An
+    interior particle of a 7 mm cube at dx 1 mm, released, moved 0.5 dx towards its +x neighbour: that pair
+    is 0.5 dx apart, inside the contact distance d_c = 0.8 dx, and every other pair of it at least 1.1 dx.
+    Each then feels the penalty k (d_c - r) along the pair, k = E dx: exact up to float32 (1e-5 relative;
+    nothing else acts, the cube unstrained and the released particle out of every sum), and the ledger's
+    particle-contact energy is k (d_c - r)^2 / 2 to the same. Without the rule the force was 0 and a
+    crushed contact's released particles went through the rock (docs/brazilian.md, the jaws)."""
+    from helpers import block
+
+    from gpdwarp.core.energy import particle_contact_energy
+
+    dx = 1.0e-3
+    model, solver = block((0.007, 0.007, 0.007), dx, "cpu", damage=True, damage_law="fault")
+    law = solver.law
+    X = model.reference_positions_host.astype(np.float64)
+    centre = X.mean(axis=0)
+    i = int(np.argmin(np.linalg.norm(X - centre, axis=1)))
+    j = int(np.argmin(np.linalg.norm(X - (X[i] + (dx, 0.0, 0.0)), axis=1)))
+    a = model.state()
+    law.set_cracks(a, [i], (1.0, 0.0, 0.0), 1.0)
+    code = a.particle_damage.numpy().copy()
+    code[i] = int(fk.FAULT_TENSILE)
+    a.particle_damage.assign(code)
+    released = np.zeros(len(X), np.int32)
+    released[i] = 1
+    law.fault_released.assign(released)
+    solver.reset_caches(a)
+    u = np.zeros_like(X)
+    u[i, 0] = 0.5 * dx
+    a.particle_displacement.assign(u.astype(np.float32))
+    a.force_valid = False
+    solver.update_forces(a)
+    f = a.particle_force.numpy().astype(np.float64)
+    r = np.linalg.norm(X[j] - X[i] - u[i])
+    expected = model.contact_stiffness * (model.contact_distance - r)
+    print(f"pair at {r / dx:.2f} dx: force on the released particle {f[i]} N, on its neighbour {f[j]} N, "
+          f"expected {expected:.4g} N")
+    assert f[i][0] == pytest.approx(-expected, rel=1.0e-5) and np.abs(f[i][1:]).max() < 1.0e-5 * expected
+    assert f[j][0] == pytest.approx(expected, rel=1.0e-5)
+    host = {"particle_damage": a.particle_damage.numpy(), "particle_displacement": a.particle_displacement.numpy(),
+            **solver.output_arrays()}
+    energy = particle_contact_energy(model, host, reference_bonded=law.reference_pairs_bonded)
+    assert energy == pytest.approx(0.5 * model.contact_stiffness * (model.contact_distance - r) ** 2, rel=1.0e-5)
+
+
 def reform_at_fixed_displacement(reform_cap: bool):
     """A 9 mm cube at dx 1 mm (fault law) under a uniaxial strain of 1e-4 with a random
     displacement of 2e-7 m (0.2% of dx; rough enough that a re-formed correction reads a different strain),

@@ -36,7 +36,8 @@ def particle_contact_energy(model, host: dict, pairs: tuple | None = None, refer
 
     Pairs closer than the contact distance d_c, except unbroken ones (both intact and
     neighbours in the reference configuration; with reference_bonded, as under the fault law, every
-    reference pair), which the continuum handles. Searched among
+    reference pair), which the continuum handles, unless one end has left the sums (interaction factor 0:
+    a released particle; kernels/contact.py). Searched among
     the damaged particles and their reference neighbours (a k-d tree on the host): contact
     between intact free surfaces of two fragments far from any damage is left out.
     """
@@ -63,6 +64,10 @@ def particle_contact_energy(model, host: dict, pairs: tuple | None = None, refer
     bonded = np.sum((X[i] - X[j]) ** 2, axis=1) < model.support_radius**2
     if not reference_bonded:
         bonded &= intact[i] & intact[j]
+    interaction = host.get("particle_interaction")
+    if interaction is not None:
+        in_sums = interaction[which] > 0.0
+        bonded &= in_sums[i] & in_sums[j]
     r = np.linalg.norm(x[i[~bonded]] - x[j[~bonded]], axis=1)
     return float(np.sum(0.5 * model.contact_stiffness * (model.contact_distance - r) ** 2))
 

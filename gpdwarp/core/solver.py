@@ -139,9 +139,10 @@ class GPDSolver:
 
     def output_arrays(self) -> dict:
         """Host views of the solver-owned arrays that outputs read: the pairs cut by released
-        particles (derived from the damage) and what the law's host side reads (DamageLaw.output_arrays).
-        Copy them before the next step."""
-        return {"pair_broken": self.pair_broken.numpy(), **self.law.output_arrays()}
+        particles (derived from the damage), the interaction factors (0: out of every sum) and what the law's
+        host side reads (DamageLaw.output_arrays). Copy them before the next step."""
+        return {"pair_broken": self.pair_broken.numpy(), "particle_interaction": self.particle_interaction.numpy(),
+                **self.law.output_arrays()}
 
     def stable_time_step(self) -> float:
         """CFL-limited step [s] from the P-wave speed."""
