@@ -653,6 +653,19 @@ def test_a_released_crack_leaves_the_sums_between_steps_and_the_ledger_stays_clo
     assert released >= 36 and worst < 1.0e-3
 
 
+def release_by_hand(law, state, particles):
+    """The `particles` given complete tensile cracks across x and marked released, as FaultLaw.end_step leaves a
+    released crack (the re-form, or solver.reset_caches, still to come). Returns the released flags."""
+    law.set_cracks(state, particles, (1.0, 0.0, 0.0), 1.0)
+    code = state.particle_damage.numpy().copy()
+    code[particles] = int(fk.FAULT_TENSILE)
+    state.particle_damage.assign(code)
+    released = np.zeros(len(code), np.int32)
+    released[particles] = 1
+    law.fault_released.assign(released)
+    return released
+
+
 def test_a_released_particle_meets_its_old_neighbours_through_contact():
     """A released particle leaves every sum, so its old neighbours' pairs no longer hold it; what stops it
     passing through them is particle contact (kernels/contact.py), which must not skip a reference pair
@@ -675,13 +688,7 @@ def test_a_released_particle_meets_its_old_neighbours_through_contact():
     i = int(np.argmin(np.linalg.norm(X - centre, axis=1)))
     j = int(np.argmin(np.linalg.norm(X - (X[i] + (dx, 0.0, 0.0)), axis=1)))
     a = model.state()
-    law.set_cracks(a, [i], (1.0, 0.0, 0.0), 1.0)
-    code = a.particle_damage.numpy().copy()
-    code[i] = int(fk.FAULT_TENSILE)
-    a.particle_damage.assign(code)
-    released = np.zeros(len(X), np.int32)
-    released[i] = 1
-    law.fault_released.assign(released)
+    release_by_hand(law, a, [i])
     solver.reset_caches(a)
     u = np.zeros_like(X)
     u[i, 0] = 0.5 * dx
@@ -726,13 +733,7 @@ def reform_at_fixed_displacement(reform_cap: bool):
     solver.update_forces(a)
     psi0, stress0 = a.particle_strain_energy.numpy().astype(np.float64), a.particle_stress.numpy().astype(np.float64)
     out = np.flatnonzero((np.abs(X[:, 0] - 0.004) < 0.25 * dx) | (np.arange(len(X)) % 5 == 0))
-    law.set_cracks(a, out, (1.0, 0.0, 0.0), 1.0)
-    code = a.particle_damage.numpy().copy()
-    code[out] = int(fk.FAULT_TENSILE)
-    a.particle_damage.assign(code)
-    released = np.zeros(len(X), np.int32)
-    released[out] = 1
-    law.fault_released.assign(released)
+    released = release_by_hand(law, a, out)
     offsets, indices = model.neighbour_offsets.numpy(), model.neighbour_indices.numpy()
     dirty = np.zeros(len(X), np.int32)
     for i in out:
