@@ -50,6 +50,8 @@ class Brazilian(Scene):
                                  high=1.0e12, low_open=True, optional=True),
         "cushion_thickness": Param(None, "m", "jaws: the cushion's thickness (with cushion_modulus)", low=0.0,
                                    high=0.01, low_open=True, optional=True),
+        "faces": Param("free", "", "the disc's two faces: free, or held by fixed free-slip planes (a thin slice then "
+                       "stands for the middle of a thick disc, in plane strain)", kind=str, choices=("free", "held")),
         "speed": Param(0.3, "m/s", "the platens' closing speed (each at half of it)", low=0.0, high=50.0,
                        low_open=True),
         "ramp_time": Param(20.0e-6, "s", "the platens' speed ramp from rest", low=0.0, high=1.0e-2),
@@ -113,7 +115,7 @@ class Brazilian(Scene):
         builder, positions, self.probe = disc_between_platens(
             p["diameter"], p["thickness"], p["dx"], p["speed"], p["ramp_time"], jaws=p["loading"] == "jaws",
             material=self.material, placement=placement_of(p, "y"), outline=p["contact"] == "outline",
-            cushion=self.cushion)
+            cushion=self.cushion, faces_held=p["faces"] == "held")
         self.weibull_scale, sigma_c = particle_strengths(p, self.material, builder.particle_count)
         model = builder.finalize(device, sigma_c=sigma_c)
         self.fracture = FractureProbe(model, fragment_interval=float("inf"), damage_law=p["damage_law"],

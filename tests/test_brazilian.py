@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 
+from gpdwarp.core.material import Material
 from gpdwarp.parts.brazilian import hondros_centre
 from gpdwarp.run.runner import Run
 from gpdwarp.scenarios.brazilian import Brazilian
@@ -102,3 +103,31 @@ def test_a_cushion_or_an_outline_contact_where_it_does_not_apply_is_refused(sett
     """The outline and the cushion apply to the jaws; a cushion needs both its modulus and its thickness."""
     with pytest.raises(ValueError, match=named):
         Brazilian(settings)
+
+
+def centre_stresses(faces: str, thickness: float) -> dict:
+    """The elastic disc (dx 2.5 mm, D 50 mm, flat platens) at 150 us: the centre's stresses across, along and
+    through [Pa], tension positive."""
+    run = Run(Brazilian({"damage_law": "none", "faces": faces, "thickness": thickness, "time_cap": 150.0e-6}), None,
+              quiet=True)
+    run.execute()
+    last = run.history[-1]
+    return {"across": last["centre_stress_across"], "along": -last["centre_compressive_stress_along"],
+            "through": last["centre_stress_through"]}
+
+
+def test_held_faces_make_a_slice_the_plane_strain_middle_of_a_thick_disc():
+    """faces = held: fixed free-slip planes on a slice's two faces stand for the rock beside it in a thick disc, so
+    the centre is in plane strain, sigma_z = nu (sigma_x + sigma_y) (about -3.5 MPa here), where a free slice's
+    faces leave it in plane stress, sigma_z = 0. Measured on 8 layers (t 20 mm): 0.91 of the plane-strain value
+    (0.81 on 4 layers); free, 4 layers: -1e-3 of it. Asked: 0.85 to 1.02 held, the shortfall being the planes'
+    penalty compliance (dx / (10 H) each, 2.5% of the slice's at 8 layers) and the faces' truncated kernels, both
+    shrinking as 1 / layers; below 0.05 free (a mid-thickness average of a slice whose faces carry nothing)."""
+    nu = Material().poisson_ratio
+    held = centre_stresses("held", 0.02)
+    free = centre_stresses("free", 0.01)
+    ratio_held = held["through"] / (nu * (held["across"] + held["along"]))
+    ratio_free = free["through"] / (nu * (free["across"] + free["along"]))
+    print(f"sigma_z over nu (sigma_x + sigma_y): held {ratio_held:.3f}, free {ratio_free:.4f}")
+    assert 0.85 <= ratio_held <= 1.02
+    assert abs(ratio_free) < 0.05

@@ -31,14 +31,22 @@ JAW_RADIUS_RATIO = 1.5
 
 def disc_between_platens(diameter: float, thickness: float, dx: float, speed: float, ramp_time: float,
                          jaws: bool = False, material: Material | None = None, placement: Placement | None = None,
-                         outline: bool = False, cushion: float | None = None):
+                         outline: bool = False, cushion: float | None = None, faces_held: bool = False):
     """The disc (its axis along z, centred at x = y = 0, z from 0 to its thickness), loaded along y: two flat
     platens on its top and bottom rows, or (jaws) two concave cylinders of radius 1.5 R touching its top and
     bottom, each closing at speed / 2 after a ramp of ramp_time. Returns (builder, positions, probe).
 
     Jaws only: `outline` makes the disc touch them with its circle, not its staircase
     (geometry.circle_outline_surface); `cushion` [Pa/m] is the stiffness per area of a cushion between each jaw
-    and the disc (modulus / thickness), its surface the jaw's circle (None: the penalty, nearly rigid)."""
+    and the disc (modulus / thickness), its surface the jaw's circle (None: the penalty, nearly rigid).
+
+    `faces_held`: two fixed rigid free-slip planes on the disc's faces (z = 0 and t) keep them from moving out, so
+    that a thin slice stands for the middle of a thick disc, in plane strain (its faces, which a disc under load
+    pushes out wherever its in-plane mean stress is compressive: nearly everywhere, the centre and the contacts
+    included). A slice with free faces is in plane stress, which under a contact takes away the confinement along
+    the axis that a thick disc's middle has. Measured at the elastic centre: sigma_z 0.91 of nu (sigma_x + sigma_y)
+    on 8 layers, 0.81 on 4 (the planes' penalty compliance and the faces' truncated kernels, both as 1 / layers;
+    tests/test_brazilian.py)."""
     placement = placement or Placement()
     builder = ModelBuilder(material or Material(), dx, origin=(0.0, 0.0, 0.0))
     native = disc(diameter, thickness, dx)
@@ -75,6 +83,10 @@ def disc_between_platens(diameter: float, thickness: float, dx: float, speed: fl
                                           ramp_time=ramp_time)),
                   builder.add_plane(Plane("bottom", (0.0, bottom, 0.0), (0.0, 1.0, 0.0), velocity=(0.0, half, 0.0),
                                           ramp_time=ramp_time))]
+    if faces_held:
+        front, back = float(native[:, 2].max()) + 0.5 * dx, float(native[:, 2].min()) - 0.5 * dx
+        builder.add_plane(Plane("front", (0.0, 0.0, front), (0.0, 0.0, -1.0)))
+        builder.add_plane(Plane("back", (0.0, 0.0, back), (0.0, 0.0, 1.0)))
     builder.place(placement)
     positions = builder.positions
     probe = BrazilianProbe(positions, placement, dx, bodies, jaws, diameter, thickness)
