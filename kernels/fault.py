@@ -83,7 +83,6 @@ class FaultRock:
     release_time: float
     band: int
     strength_mode: int
-    keep_pressed: int
 
 
 @wp.struct
@@ -323,23 +322,6 @@ def next_failure(i: int, F: wp.mat33, S: wp.mat33, sigma_c: float, time: float, 
 
 
 @wp.func
-def plane_compression(S: wp.mat33, n: wp.vec3):
-    """The largest compression [Pa] (positive) the tension-positive stress S carries along the plane of unit normal
-    n: minus the least principal value of S restricted to the plane, 0 where the plane is in tension both ways."""
-    a = wp.cross(n, wp.vec3(1.0, 0.0, 0.0))
-    if wp.length(a) < 0.5:
-        a = wp.cross(n, wp.vec3(0.0, 1.0, 0.0))
-    t1 = wp.normalize(a)
-    t2 = wp.cross(n, t1)
-    s11 = wp.dot(t1, S * t1)
-    s22 = wp.dot(t2, S * t2)
-    s12 = wp.dot(t1, S * t2)
-    half = 0.5 * (s11 - s22)
-    least = 0.5 * (s11 + s22) - wp.sqrt(half * half + s12 * s12)
-    return wp.max(-least, 0.0)
-
-
-@wp.func
 def release_crack(i: int, S: wp.mat33, psi: float, E: wp.mat33, E_last: wp.mat33, V: float, cracks: Cracks,
                   neighbour_offsets: wp.array[wp.int32], neighbour_indices: wp.array[wp.int32],
                   particle_dirty: wp.array[wp.int32]):
@@ -418,9 +400,7 @@ def compute_stress_fault(
             S, psi, complete = release_stage(i, mode, onset, Sb, psi_b, E, time, stepping, rock, cracks)
             dissipated += (psi2 - psi - 0.5 * wp.ddot(S2 - S, E - E_last)) * V
             if stepping != 0 and complete:
-                if (mode == FAULT_TENSILE and first and cracks.open[i] != 0
-                        and (rock.keep_pressed == 0
-                             or plane_compression(S, cracks.normal[i]) <= rock.tensile_ratio * particle_sigma_c[i])):
+                if mode == FAULT_TENSILE and first and cracks.open[i] != 0:
                     dissipated += release_crack(i, S, psi, E, E_last, V, cracks, neighbour_offsets,
                                                 neighbour_indices, particle_dirty)
                     S = wp.mat33(0.0)
@@ -459,7 +439,6 @@ def fault_rock(model, law) -> FaultRock:
     rock.release_time = law.release_time
     rock.band = int(law.band)
     rock.strength_mode = int(law.mode_rule == "strength")
-    rock.keep_pressed = int(law.free_surface == "unpressed")
     return rock
 
 

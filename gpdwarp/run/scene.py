@@ -65,15 +65,10 @@ def fault_law_params() -> dict:
                             "opening smeared over h, G_I per band particle's crack area); none = the law's own "
                             "(docs/fracture.md, \"What a crack dissipates\")", low=BAND_WIDTHS[0], high=BAND_WIDTHS[1],
                             optional=True),
-        "free_surface": Param(None, "", "fault law: which complete open tensile cracks become free surfaces (leave "
-                              "every sum): open (every one) or unpressed (not those pressed along their plane by "
-                              "more than the tensile strength: they stay open cracks that carry that compression); "
-                              "none = the law's own, open (docs/fracture.md)", kind=str, choices=("open", "unpressed"),
-                              optional=True),
     }
 
 
-FAULT_LAW_OPTIONS = ("release", "mode_rule", "band_width", "free_surface")
+FAULT_LAW_OPTIONS = ("release", "mode_rule", "band_width")
 
 # Parameters and values a run directory may hold that today's gpdwarp no longer has: (the values that
 # behave as today's code does, the commit that still runs the others). A run written with one of those

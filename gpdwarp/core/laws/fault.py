@@ -44,9 +44,6 @@ from gpdwarp.kernels.crack_stress import BAND_WIDTH_RATIO
 RELEASE_CROSSINGS = 1.0
 # how a crack takes its cohesion (module docstring)
 RELEASES = ("band", "linear")
-# which complete open tensile first cracks become free surfaces (released): open, every one; unpressed, those whose
-# plane carries no more compression along it than the particle's tensile strength
-FREE_SURFACES = ("open", "unpressed")
 # the band widths accepted, in dx (the scenes' band_width parameter takes the same range)
 BAND_WIDTHS = (0.5, 4.0)
 # a failure's mode (kernels/fault.py, step 2): griffith, tensile in Griffith's regime only (the default, chosen by the
@@ -76,8 +73,7 @@ class FaultLaw(DamageLaw):
     description = ("a crack plane per particle: a tensile crack softens with its opening (G_I per particle) or "
                    "linearly over release_time, then a closed frictional fault; a second crack, then a granular "
                    "point; a complete open crack leaves the sums (Fei and Choo; kernels/fault.py)")
-    options = {"release": "band", "release_time": None, "mode_rule": "griffith", "band_width": None,
-               "free_surface": "open"}
+    options = {"release": "band", "release_time": None, "mode_rule": "griffith", "band_width": None}
     releases_particles = True
     damage_title = "crack damage"
     damage_continuous = True
@@ -93,9 +89,6 @@ class FaultLaw(DamageLaw):
             raise ParameterError(f"release = {self.release!r} is not accepted: one of {', '.join(RELEASES)}")
         if self.mode_rule not in MODE_RULES:
             raise ParameterError(f"mode_rule = {self.mode_rule!r} is not accepted: one of {', '.join(MODE_RULES)}")
-        if self.free_surface not in FREE_SURFACES:
-            raise ParameterError(f"free_surface = {self.free_surface!r} is not accepted: one of "
-                                 f"{', '.join(FREE_SURFACES)}")
         self.band = self.release == "band"
         # the crack band's width in dx (kernels/crack_stress.py BAND_WIDTH_RATIO unless set)
         if self.band_width is not None and not self.band:
