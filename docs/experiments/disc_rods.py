@@ -35,7 +35,7 @@ def disc_between_rods(rod_radius: float):
     """A stand-in for gpdwarp.parts.brazilian.disc_between_platens: the same disc, loaded by two rods."""
 
     def build(diameter, thickness, dx, speed, ramp_time, jaws=False, material=None, placement=None, outline=False,
-              cushion=None):
+              cushion=None, faces_held=False):
         placement = placement or Placement()
         builder = ModelBuilder(material or Material(), dx, origin=(0.0, 0.0, 0.0))
         native = disc(diameter, thickness, dx)
@@ -51,6 +51,8 @@ def disc_between_rods(rod_radius: float):
                   builder.add_cylinder(Cylinder("bottom", (0.0, float(np.min(y[under] - chord)), 0.0),
                                                 (0.0, 0.0, 1.0), rod_radius, velocity=(0.0, half, 0.0),
                                                 ramp_time=ramp_time))]
+        if faces_held:
+            brazilian_parts.hold_faces(builder, native, dx)
         builder.place(placement)
         positions = builder.positions
         # jaws = True: the probe reads the cylinders' forces and contacts

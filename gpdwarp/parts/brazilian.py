@@ -84,13 +84,19 @@ def disc_between_platens(diameter: float, thickness: float, dx: float, speed: fl
                   builder.add_plane(Plane("bottom", (0.0, bottom, 0.0), (0.0, 1.0, 0.0), velocity=(0.0, half, 0.0),
                                           ramp_time=ramp_time))]
     if faces_held:
-        front, back = float(native[:, 2].max()) + 0.5 * dx, float(native[:, 2].min()) - 0.5 * dx
-        builder.add_plane(Plane("front", (0.0, 0.0, front), (0.0, 0.0, -1.0)))
-        builder.add_plane(Plane("back", (0.0, 0.0, back), (0.0, 0.0, 1.0)))
+        hold_faces(builder, native, dx)
     builder.place(placement)
     positions = builder.positions
     probe = BrazilianProbe(positions, placement, dx, bodies, jaws, diameter, thickness)
     return builder, positions, probe
+
+
+def hold_faces(builder: ModelBuilder, native: np.ndarray, dx: float) -> None:
+    """Fixed rigid free-slip planes on the faces of a disc whose axis is z (native positions, before placement):
+    the particles' outer faces just touch them (disc_between_platens, `faces_held`)."""
+    front, back = float(native[:, 2].max()) + 0.5 * dx, float(native[:, 2].min()) - 0.5 * dx
+    builder.add_plane(Plane("front", (0.0, 0.0, front), (0.0, 0.0, -1.0)))
+    builder.add_plane(Plane("back", (0.0, 0.0, back), (0.0, 0.0, 1.0)))
 
 
 class BrazilianProbe:
