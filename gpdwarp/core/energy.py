@@ -64,10 +64,8 @@ def particle_contact_energy(model, host: dict, pairs: tuple | None = None, refer
     bonded = np.sum((X[i] - X[j]) ** 2, axis=1) < model.support_radius**2
     if not reference_bonded:
         bonded &= intact[i] & intact[j]
-    interaction = host.get("particle_interaction")
-    if interaction is not None:
-        in_sums = interaction[which] > 0.0
-        bonded &= in_sums[i] & in_sums[j]
+    in_sums = host["particle_interaction"][which] > 0.0  # GPDSolver.output_arrays
+    bonded &= in_sums[i] & in_sums[j]
     r = np.linalg.norm(x[i[~bonded]] - x[j[~bonded]], axis=1)
     return float(np.sum(0.5 * model.contact_stiffness * (model.contact_distance - r) ** 2))
 
